@@ -27,3 +27,14 @@ def finite_number(option: str, text: str) -> float:
     if not math.isfinite(value):
         raise NpoError(f"{option} {text} is not a finite number")
     return value
+
+
+DB_HELP = (
+    "results database: a SQLite file, or a lab server's postgresql://USER@HOST/DATABASE URL "
+    "(default: $NPO_DB or ./npo.sqlite)"
+)
+
+
+def add_db(parser: argparse.ArgumentParser) -> None:
+    """``--db FILE|URL``, the same for every command that reads or writes results."""
+    parser.add_argument("--db", metavar="FILE|URL", help=DB_HELP)

@@ -12,6 +12,7 @@ from app.reports.sections.registry import load_reported
 from app.session import Bench, Session
 from app.simulator import simulated_operator, simulator_process
 from app.station import load_station
+from app.storage.connection import database_location, shown
 from app.storage.store import Store, count_states
 
 OUTPUT = Path("demo-output")
@@ -20,6 +21,12 @@ OUTPUT = Path("demo-output")
 def register(commands: argparse._SubParsersAction) -> None:
     demo = commands.add_parser("demo", help="the whole campaign on the simulator, with a simulated operator")
     demo.add_argument("--out", default=str(OUTPUT), metavar="DIR", help="where the database and protocols go")
+    demo.add_argument(
+        "--db",
+        metavar="FILE|URL",
+        help="record the campaign in this results database (a SQLite file, or a lab server's postgresql:// URL) "
+        "beside what it holds; default: a fresh DIR/npo.sqlite ($NPO_DB is not read: a demo starts clean)",
+    )
     demo.add_argument("--seed", type=int, default=2026, help="the simulator's seed")
     demo.add_argument("--lang", choices=("ru", "en"), default="ru")
     demo.add_argument("--device", default="НПО-001", metavar="SN")
@@ -56,9 +63,10 @@ def _demo(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    database = out / "npo.sqlite"
-    for stale in (database, Path(f"{database}-wal"), Path(f"{database}-shm")):
-        stale.unlink(missing_ok=True)
+    database: Path | str = database_location(args.db) if args.db else out / "npo.sqlite"
+    if not args.db:
+        for stale in (database, Path(f"{database}-wal"), Path(f"{database}-shm")):
+            stale.unlink(missing_ok=True)
     procedure = load_reported(procedure_path("campaign"))
     signer = (
         configured_signer()
@@ -77,7 +85,7 @@ def _demo(args: argparse.Namespace) -> int:
         print(f"\n{'stage':<22} {'status':<8} {'steps':<9} worst |error|, °")
         for stage, status, steps, worst in stage_summary(store, run_id):
             print(f"{stage:<22} {status:<8} {steps:<9} {worst}")
-        print(f"\ncampaign: {result.status} in {time.monotonic() - started:.0f} s; results in {database}")
+        print(f"\ncampaign: {result.status} in {time.monotonic() - started:.0f} s; results in {shown(database)}")
         print("protocols:")
         for issued in issue_protocols(store, [run_id], out, signer=signer):
             print(f"  {issued.describe()}")

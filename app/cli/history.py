@@ -10,8 +10,9 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
+from app.cli.arguments import add_db
 from app.errors import NpoError
-from app.storage.connection import database_path
+from app.storage.connection import database_location
 from app.storage.history import CalibrationEntry, Period, calibration_history, run_history
 from app.storage.store import RUN_STATUSES, Store
 from drivers.vocabulary import QUANTITIES, SENSORS
@@ -52,7 +53,7 @@ def _common(parser: argparse.ArgumentParser, *, formats: bool = True) -> None:
     parser.add_argument("--until", type=_date, metavar="DATE", help="to this day (UTC), inclusive")
     if formats:
         parser.add_argument("--format", choices=("table", "csv", "json"), default="table")
-    parser.add_argument("--db", metavar="FILE", help="results database (default: $NPO_DB or ./npo.sqlite)")
+    add_db(parser)
 
 
 def _sensor_filters(parser: argparse.ArgumentParser) -> None:
@@ -84,10 +85,7 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 def _open(args: argparse.Namespace) -> Store:
-    path = database_path(args.db)
-    if not path.exists():
-        raise NpoError(f"{path}: no such results database")
-    return Store(path)
+    return Store(database_location(args.db), create=False)
 
 
 def _cell(value: Any) -> str:

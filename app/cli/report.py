@@ -6,8 +6,9 @@ import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from app.cli.arguments import add_db
 from app.errors import NpoError
-from app.storage.connection import database_path
+from app.storage.connection import database_location
 from app.storage.store import Store
 
 if TYPE_CHECKING:
@@ -52,7 +53,7 @@ def register(commands: argparse._SubParsersAction) -> None:
         help="with --verify: trust this certificate (default: the station's, $NPO_SIGNING_CERT, else the one "
         "recorded at issue)",
     )
-    report.add_argument("--db", metavar="FILE", help="results database (default: $NPO_DB or ./npo.sqlite)")
+    add_db(report)
     report.set_defaults(handler=_report)
 
 
@@ -77,10 +78,7 @@ def _verify(store: Store, args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    path = database_path(args.db)
-    if not path.exists():
-        raise NpoError(f"{path}: no such results database")
-    with Store(path) as store:
+    with Store(database_location(args.db), create=False) as store:
         if args.verify:
             return _verify(store, args)
         if args.certificate:

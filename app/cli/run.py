@@ -10,6 +10,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from app.cli.arguments import add_db
 from app.cli.progress import TerminalProgress
 from app.errors import NpoError
 from app.procedures.model import Procedure
@@ -19,13 +20,9 @@ from app.reports.sections.registry import load_reported
 from app.session import Bench, Session, resumable, trims
 from app.simulator import simulated_operator, simulator_process
 from app.station import load_station
-from app.storage.connection import database_path
+from app.storage.connection import database_location, shown
 from app.storage.store import Store, count_states
 from drivers.operator import TerminalOperator
-
-
-def _add_db(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--db", metavar="FILE", help="results database (default: $NPO_DB or ./npo.sqlite)")
 
 
 def _add_bench(parser: argparse.ArgumentParser, required: bool) -> None:
@@ -59,25 +56,25 @@ def register(commands: argparse._SubParsersAction) -> None:
         help="override a procedure parameter: a number or a list of numbers, e.g. --param turns=3, --set speeds_dps=[3, 6]",
     )
     run.add_argument("--quiet", action="store_true", help="print only the summary")
-    _add_db(run)
+    add_db(run)
     run.set_defaults(handler=_run)
 
     resume = commands.add_parser("resume", help="continue an interrupted run")
     resume.add_argument("run_id", type=int)
     _add_bench(resume, required=True)
     resume.add_argument("--quiet", action="store_true")
-    _add_db(resume)
+    add_db(resume)
     resume.set_defaults(handler=_resume)
 
     runs = commands.add_parser("runs", help="the runs stored in the database")
     kinds = runs.add_subparsers(dest="runs_kind", metavar="list|show", required=True)
     listing = kinds.add_parser("list", help="every run")
-    _add_db(listing)
+    add_db(listing)
     listing.add_argument("--json", action="store_true")
     listing.set_defaults(handler=_runs_list)
     show = kinds.add_parser("show", help="one run with its steps and measurements")
     show.add_argument("run_id", type=int)
-    _add_db(show)
+    add_db(show)
     show.add_argument("--json", action="store_true")
     show.set_defaults(handler=_runs_show)
 
@@ -141,7 +138,7 @@ def _summary(store: Store, run_id: int) -> None:
     failed = [path for path, state in final.items() if state in ("failed", "error")]
     if failed:
         print("  not passed: " + ", ".join(failed[:10]) + (" …" if len(failed) > 10 else ""))
-    print(f"  results: {store.path} (npo runs show {run_id} --db {store.path})")
+    print(f"  results: {shown(store.path)} (npo runs show {run_id} --db {shown(store.path)})")
 
 
 def _exit_status(status: str) -> int:
@@ -151,7 +148,7 @@ def _exit_status(status: str) -> int:
 def _run(args: argparse.Namespace) -> int:
     procedure = load_reported(procedure_path(args.procedure))
     overrides = _overrides(args.param, procedure)
-    with Store(database_path(args.db)) as store, bench_for(args, procedure) as bench:
+    with Store(database_location(args.db)) as store, bench_for(args, procedure) as bench:
         session = Session(store, bench, listener=TerminalProgress(quiet=args.quiet))
         run_id = session.start(procedure, args.device, args.operator, overrides)
         print(f"run {run_id} started: {procedure.id} {procedure.version} on device {args.device}")
@@ -161,7 +158,7 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _resume(args: argparse.Namespace) -> int:
-    with Store(database_path(args.db)) as store:
+    with Store(database_location(args.db)) as store:
         procedure = resumable(store, args.run_id)
         with bench_for(args, procedure) as bench:
             session = Session(store, bench, listener=TerminalProgress(quiet=args.quiet))
@@ -174,7 +171,7 @@ def _resume(args: argparse.Namespace) -> int:
 
 
 def _runs_list(args: argparse.Namespace) -> int:
-    with Store(database_path(args.db)) as store:
+    with Store(database_location(args.db)) as store:
         runs = store.list_runs()
     if args.json:
         print(
@@ -198,7 +195,7 @@ def _runs_list(args: argparse.Namespace) -> int:
 
 
 def _runs_show(args: argparse.Namespace) -> int:
-    with Store(database_path(args.db)) as store:
+    with Store(database_location(args.db)) as store:
         info = store.show_run(args.run_id)
     if args.json:
         print(json.dumps(info, ensure_ascii=False, indent=1))

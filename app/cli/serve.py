@@ -21,9 +21,10 @@ import socket
 import sys
 from pathlib import Path
 
+from app.cli.arguments import add_db
 from app.errors import NpoError
 from app.station import load_station
-from app.storage.connection import database_path
+from app.storage.connection import database_location, shown
 
 DEFAULT_PORT = 8000
 
@@ -43,7 +44,7 @@ def register(commands: argparse._SubParsersAction) -> None:
         action="store_true",
         help="on a simulator: a simulated operator answers every question (the browser watches)",
     )
-    serve.add_argument("--db", metavar="FILE", help="results database (default: $NPO_DB or ./npo.sqlite)")
+    add_db(serve)
     serve.add_argument(
         "--host", default="127.0.0.1", help="the address to listen on (default 127.0.0.1; any other needs sign-in)"
     )
@@ -83,7 +84,7 @@ def _serve(args: argparse.Namespace) -> int:
     from app.web.security import needs_sign_in
     from app.web.server import create_app
 
-    db = database_path(args.db)
+    db = database_location(args.db)
     with contextlib.ExitStack() as stack:
         if args.sim:
             from app.simulator import simulator_process
@@ -104,10 +105,10 @@ def _serve(args: argparse.Namespace) -> int:
         )
         app = create_app(console)
         config = uvicorn.Config(app, log_level="warning", timeout_graceful_shutdown=2, lifespan="on", access_log=False)
-        shown = f"[{host}]" if ":" in host else host
+        address = f"[{host}]" if ":" in host else host
         sign_in = "operators sign in" if console.require_sign_in else "no sign-in (loopback)"
         print(
-            f"npo serve: the console is at http://{shown}:{port}/ ({sign_in}; results in {db}; "
+            f"npo serve: the console is at http://{address}:{port}/ ({sign_in}; results in {shown(db)}; "
             f"{'simulator' if args.sim else station.source}); Ctrl-C stops it",
             flush=True,
         )

@@ -14,8 +14,9 @@ import getpass
 import json
 import sys
 
+from app.cli.arguments import add_db
 from app.errors import NpoError
-from app.storage.connection import database_path
+from app.storage.connection import database_location
 from app.web.accounts import Accounts, check_password
 
 
@@ -29,10 +30,10 @@ def register(commands: argparse._SubParsersAction) -> None:
     ):
         command = kinds.add_parser(name, help=text)
         command.add_argument("name", help="the user name (letters, digits, '.', '_', '-')")
-        command.add_argument("--db", metavar="FILE", help="results database (default: $NPO_DB or ./npo.sqlite)")
+        add_db(command)
         command.set_defaults(handler=handler)
     listing = kinds.add_parser("list", help="the accounts")
-    listing.add_argument("--db", metavar="FILE", help="results database (default: $NPO_DB or ./npo.sqlite)")
+    add_db(listing)
     listing.add_argument("--json", action="store_true")
     listing.set_defaults(handler=_list)
 
@@ -54,16 +55,16 @@ def read_password(name: str) -> str:
 
 
 def _add(args: argparse.Namespace) -> int:
-    with Accounts(database_path(args.db)) as accounts:
+    with Accounts(database_location(args.db)) as accounts:
         if accounts.exists(args.name):
             raise NpoError(f"there is already a user {args.name!r}")
         accounts.add_user(args.name, read_password(args.name))
-    print(f"user {args.name} added to {database_path(args.db)}")
+    print(f"user {args.name} added to {database_location(args.db)}")
     return 0
 
 
 def _passwd(args: argparse.Namespace) -> int:
-    with Accounts(database_path(args.db)) as accounts:
+    with Accounts(database_location(args.db)) as accounts:
         if not accounts.exists(args.name):
             raise NpoError(f"there is no user {args.name!r}")
         accounts.set_password(args.name, read_password(args.name))
@@ -72,14 +73,14 @@ def _passwd(args: argparse.Namespace) -> int:
 
 
 def _remove(args: argparse.Namespace) -> int:
-    with Accounts(database_path(args.db)) as accounts:
+    with Accounts(database_location(args.db)) as accounts:
         accounts.remove_user(args.name)
     print(f"user {args.name} removed")
     return 0
 
 
 def _list(args: argparse.Namespace) -> int:
-    with Accounts(database_path(args.db)) as accounts:
+    with Accounts(database_location(args.db)) as accounts:
         users = accounts.users()
     if args.json:
         print(json.dumps(users, ensure_ascii=False, indent=1))

@@ -14,12 +14,12 @@ import dataclasses
 import datetime as dt
 import hashlib
 import re
-import sqlite3
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 from app.errors import NpoError
-from app.storage.store import Store, now_iso
+from app.storage.connection import Row
+from app.storage.store import Store, inserted, now_iso
 
 PREFIX = "НПО"
 ASCII_PREFIX = "NPO"
@@ -139,15 +139,15 @@ def _key(run_ids: Sequence[int]) -> str:
     return ",".join(str(run_id) for run_id in sorted(set(run_ids)))
 
 
-def _record(row: sqlite3.Row) -> ProtocolRecord:
+def _record(row: Row) -> ProtocolRecord:
     return ProtocolRecord(row["id"], row["number"], row["issued"], tuple(int(r) for r in row["run_ids"].split(",")))
 
 
-def _revision(row: sqlite3.Row) -> Revision:
+def _revision(row: Row) -> Revision:
     return Revision(**{field.name: row[field.name] for field in dataclasses.fields(Revision)})
 
 
-def _issued_file(row: sqlite3.Row) -> IssuedFile:
+def _issued_file(row: Row) -> IssuedFile:
     return IssuedFile(**{field.name: row[field.name] for field in dataclasses.fields(IssuedFile)})
 
 
@@ -214,7 +214,8 @@ def record_revision(
                 f"{designation(edition.number, edition.revision)} ({lang}) was issued by another process meanwhile; "
                 "run the command again to get the file of record"
             )
-        revision_id = conn.execute(
+        revision_id = inserted(
+            conn,
             "INSERT INTO protocol_revisions (protocol_id, lang, revision, issued, content_sha256, signer, "
             "certificate_sha256, certificate, issued_by, at) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
             (
@@ -229,7 +230,7 @@ def record_revision(
                 issued_by,
                 at,
             ),
-        ).lastrowid
+        )
         for new in files:
             conn.execute(
                 "INSERT INTO protocol_issues (revision_id, format, unsigned_sha256, sha256, size_bytes, data, "
@@ -262,7 +263,7 @@ def _protocol(store: Store, protocol_id: int) -> ProtocolRecord:
     return _record(store.conn.execute("SELECT * FROM protocols WHERE id = ?", (protocol_id,)).fetchone())
 
 
-def _match(store: Store, file_row: sqlite3.Row) -> Match:
+def _match(store: Store, file_row: Row) -> Match:
     issued = _issued_file(file_row)
     revision = _revision(
         store.conn.execute("SELECT * FROM protocol_revisions WHERE id = ?", (issued.revision_id,)).fetchone()

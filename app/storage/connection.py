@@ -1,7 +1,9 @@
-"""Opening the results database: WAL, foreign keys, FULL sync, migrations by PRAGMA user_version."""
+"""Opening the results database: a SQLite file (WAL, foreign keys, migrations by PRAGMA user_version),
+or a lab's PostgreSQL server given by a ``postgresql://`` URL (`app.storage.server`)."""
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import re
@@ -11,10 +13,17 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from importlib import resources
 from pathlib import Path
+from typing import TYPE_CHECKING, TypeAlias
+from urllib.parse import urlsplit, urlunsplit
 
 from app.errors import NpoError
 
+if TYPE_CHECKING:
+    from app.storage.server import ServerConnection, ServerRow
+
 DEFAULT_DB = "npo.sqlite"
+SERVER_SCHEMES = ("postgresql://", "postgres://")
+DIALECTS = ("sqlite", "postgresql")
 _MIGRATION_NAME = re.compile(r"^(\d{3})_[a-z0-9_]+\.sql$")
 _log = logging.getLogger("npo.storage")
 _warned: set[tuple[str, str]] = set()
@@ -22,6 +31,23 @@ _warned: set[tuple[str, str]] = set()
 
 class StorageError(NpoError):
     """The database cannot be opened or written: named, never a traceback."""
+
+
+class ServerError(Exception):
+    """The PostgreSQL server refused a statement (psycopg's error, without importing psycopg here)."""
+
+
+class ServerIntegrityError(ServerError):
+    """A constraint or a trigger of the server's schema refused a write."""
+
+
+Connection: TypeAlias = "sqlite3.Connection | ServerConnection"
+Row: TypeAlias = "sqlite3.Row | ServerRow"
+"""A row read by column name or by position, from either database."""
+DatabaseError = (sqlite3.Error, ServerError)
+"""What either database raises for a statement it refuses."""
+IntegrityError = (sqlite3.IntegrityError, ServerIntegrityError)
+"""What either raises for a write its schema refuses."""
 
 
 def synchronous_mode() -> str:
@@ -39,13 +65,36 @@ def synchronous_mode() -> str:
     return mode
 
 
-def database_path(cli_value: str | None) -> Path:
-    """``--db FILE``, else ``$NPO_DB``, else ``./npo.sqlite``."""
-    return Path(cli_value or os.environ.get("NPO_DB") or DEFAULT_DB)
+def is_server(location: str | Path) -> bool:
+    """A ``postgresql://`` URL (a lab's server), not a file."""
+    return isinstance(location, str) and location.startswith(SERVER_SCHEMES)
 
 
-def migrations() -> list[tuple[int, str]]:
+def database_location(cli_value: str | None) -> Path | str:
+    """``--db FILE|URL``, else ``$NPO_DB``, else ``./npo.sqlite``: a path is a SQLite file, a
+    ``postgresql://`` URL a lab's server."""
+    value = cli_value or os.environ.get("NPO_DB") or DEFAULT_DB
+    return value if is_server(value) else Path(value)
+
+
+def shown(location: str | Path) -> str:
+    """The location as messages print it: a server's URL without its password."""
+    if not is_server(location):
+        return str(location)
+    parts = urlsplit(str(location))
+    if parts.password is None:
+        return str(location)
+    netloc = parts.netloc.replace(f":{parts.password}@", ":***@", 1)
+    return urlunsplit(parts._replace(netloc=netloc))
+
+
+def migrations(dialect: str = "sqlite") -> list[tuple[int, str]]:
+    """The numbered migrations, in SQLite's form or (``postgresql``) the server's, of the same numbers."""
+    if dialect not in DIALECTS:
+        raise ValueError(f"unknown SQL dialect {dialect!r}")
     folder = resources.files("app.storage") / "migrations"
+    if dialect == "postgresql":
+        folder = folder / "postgresql"
     found = []
     for entry in folder.iterdir():
         match = _MIGRATION_NAME.match(entry.name)
@@ -100,12 +149,17 @@ def check_modes(path: Path) -> None:
         )
 
 
-def connect(path: str | Path, *, create: bool = True) -> sqlite3.Connection:
-    """A connection in autocommit mode: every write goes through an explicit ``transaction``."""
-    path = Path(path)
+def connect(location: str | Path, *, create: bool = True) -> Connection:
+    """A connection in autocommit mode: every write goes through an explicit ``transaction``. A
+    ``postgresql://`` URL connects to a lab's server, whose schema must be this program's."""
+    if is_server(location):
+        from app.storage.server import open_server  # psycopg takes 0.3 s to import: only a server pays
+
+        return open_server(str(location))
+    path = Path(location)
     if not path.exists():
         if not create:
-            raise StorageError(f"{path}: no such database")
+            raise StorageError(f"{path}: no such results database")
         _create_private(path)
     check_modes(path)
     try:
@@ -133,31 +187,60 @@ def migrate(conn: sqlite3.Connection) -> int:
     return len(known)
 
 
-@contextmanager
-def transaction(conn: sqlite3.Connection, path: str | Path) -> Iterator[sqlite3.Connection]:
-    """BEGIN IMMEDIATE … COMMIT, rolled back on any error so nothing half-written is left; a database
-    that refuses the write (full, read-only, locked too long) is a StorageError naming ``path``."""
-    try:
+def upgrade(location: str | Path) -> tuple[int, int]:
+    """``npo db upgrade``: apply the migrations the database lacks; (schema version before, after)."""
+    if is_server(location):
+        from app.storage.server import upgrade_server
+
+        return upgrade_server(str(location))
+    path = Path(location)
+    before = 0
+    if path.exists():
+        try:
+            with contextlib.closing(sqlite3.connect(path)) as raw:
+                before = raw.execute("PRAGMA user_version").fetchone()[0]
+        except sqlite3.DatabaseError as error:
+            raise StorageError(f"{path}: cannot open the results database: {error}") from None
+    connect(path).close()
+    return before, len(migrations())
+
+
+def begin(conn: Connection) -> None:
+    """One writer at a time: SQLite's BEGIN IMMEDIATE, the server's writer lock."""
+    if isinstance(conn, sqlite3.Connection):
         conn.execute("BEGIN IMMEDIATE")
-    except sqlite3.Error as error:
+    else:
+        conn.begin()
+
+
+@contextmanager
+def transaction(conn: Connection, path: str | Path) -> Iterator[Connection]:
+    """BEGIN IMMEDIATE … COMMIT, rolled back on any error so nothing half-written is left; a database
+    that refuses the write (full, read-only, locked too long, a server gone) is a StorageError naming
+    ``path``."""
+    try:
+        begin(conn)
+    except DatabaseError as error:
+        rollback(conn)
         raise StorageError(
-            f"{path}: cannot write the results database ({error}); what was committed before is intact"
+            f"{shown(path)}: cannot write the results database ({error}); what was committed before is intact"
         ) from None
     try:
         yield conn
         conn.execute("COMMIT")
-    except sqlite3.Error as error:
-        _rollback(conn)
+    except DatabaseError as error:
+        rollback(conn)
         raise StorageError(
-            f"{path}: the results database refused the write ({error}); what was committed before is intact"
+            f"{shown(path)}: the results database refused the write ({error}); what was committed before is intact"
         ) from None
     except BaseException:
-        _rollback(conn)
+        rollback(conn)
         raise
 
 
-def _rollback(conn: sqlite3.Connection) -> None:
+def rollback(conn: Connection) -> None:
     try:
-        conn.execute("ROLLBACK")
-    except sqlite3.Error:
-        pass  # SQLite already rolled back (e.g. after SQLITE_FULL)
+        if conn.in_transaction:
+            conn.execute("ROLLBACK")
+    except DatabaseError:
+        pass  # the database already rolled back (SQLite after SQLITE_FULL, a server connection lost)

@@ -6,7 +6,6 @@ import hashlib
 import json
 import os
 import socket
-import sqlite3
 from collections.abc import Iterable, Sequence
 from contextlib import AbstractContextManager
 from dataclasses import dataclass, field
@@ -14,7 +13,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from app.storage.connection import StorageError, connect, transaction
+from app.storage.connection import Connection, Row, StorageError, connect, is_server, shown, transaction
 
 FINISHED_STATES = ("passed", "failed", "skipped")
 RUN_STATUSES = ("running", "interrupted", "passed", "failed", "aborted")
@@ -104,10 +103,9 @@ class InstrumentInfo:
     connection: str = ""
 
 
-def _inserted(cursor: sqlite3.Cursor) -> int:
-    """The id of the row an INSERT made."""
-    assert cursor.lastrowid is not None, "an INSERT gives its row's id"
-    return cursor.lastrowid
+def inserted(conn: Connection, sql: str, args: Sequence[Any]) -> int:
+    """INSERT one row and give its id (``RETURNING id``: SQLite and the server alike)."""
+    return int(conn.execute(f"{sql} RETURNING id", args).fetchone()[0])
 
 
 def _process_alive(pid: int | None, host: str | None) -> bool:
@@ -127,9 +125,10 @@ def _process_alive(pid: int | None, host: str | None) -> bool:
 class Store:
     """One results database. Writes are explicit transactions; readers may run beside a writer."""
 
-    def __init__(self, path: str | Path) -> None:
-        self.path = Path(path)
-        self.conn = connect(self.path)
+    def __init__(self, path: str | Path, *, create: bool = True) -> None:
+        self.path: Path | str = path if is_server(path) else Path(path)
+        """A SQLite file, or a lab server's ``postgresql://`` URL; `shown` prints it without a password."""
+        self.conn = connect(self.path, create=create)
 
     def close(self) -> None:
         self.conn.close()
@@ -140,18 +139,18 @@ class Store:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def write(self) -> AbstractContextManager[sqlite3.Connection]:
+    def write(self) -> AbstractContextManager[Connection]:
         """One explicit transaction on this database (see `app.storage.connection.transaction`)."""
         return transaction(self.conn, self.path)
 
-    def _ensure(self, conn: sqlite3.Connection, table: str, values: dict[str, Any]) -> int:
-        where = " AND ".join(f"{k} IS ?" for k in values)
+    def _ensure(self, conn: Connection, table: str, values: dict[str, Any]) -> int:
+        where = " AND ".join(f"{k} IS NOT DISTINCT FROM ?" for k in values)
         row = conn.execute(f"SELECT id FROM {table} WHERE {where}", tuple(values.values())).fetchone()
         if row:
             return int(row[0])
         columns = ", ".join(values)
         marks = ", ".join("?" for _ in values)
-        return _inserted(conn.execute(f"INSERT INTO {table} ({columns}) VALUES ({marks})", tuple(values.values())))
+        return inserted(conn, f"INSERT INTO {table} ({columns}) VALUES ({marks})", tuple(values.values()))
 
     # --- runs -----------------------------------------------------------------------------------
 
@@ -181,30 +180,29 @@ class Store:
                     "g_ms2": info.g_ms2,
                 },
             )
-            run_id = _inserted(
-                conn.execute(
-                    "INSERT INTO runs (procedure_id, device_id, site_id, parent_run_id, procedure_path, operator, station, "
-                    "station_text, latitude_deg, g_ms2, parameters_json, software_version, lang, started, "
-                    "status, pid, host) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, 'running', ?, ?)",
-                    (
-                        procedure_id,
-                        device_id,
-                        site_id,
-                        info.parent_run_id,
-                        info.procedure_path,
-                        info.operator,
-                        info.station,
-                        info.station_text,
-                        info.latitude_deg,
-                        info.g_ms2,
-                        json.dumps(info.parameters, ensure_ascii=False, sort_keys=True),
-                        info.software_version,
-                        info.lang,
-                        now_iso(),
-                        os.getpid(),
-                        socket.gethostname(),
-                    ),
-                )
+            run_id = inserted(
+                conn,
+                "INSERT INTO runs (procedure_id, device_id, site_id, parent_run_id, procedure_path, operator, station, "
+                "station_text, latitude_deg, g_ms2, parameters_json, software_version, lang, started, "
+                "status, pid, host) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, 'running', ?, ?)",
+                (
+                    procedure_id,
+                    device_id,
+                    site_id,
+                    info.parent_run_id,
+                    info.procedure_path,
+                    info.operator,
+                    info.station,
+                    info.station_text,
+                    info.latitude_deg,
+                    info.g_ms2,
+                    json.dumps(info.parameters, ensure_ascii=False, sort_keys=True),
+                    info.software_version,
+                    info.lang,
+                    now_iso(),
+                    os.getpid(),
+                    socket.gethostname(),
+                ),
             )
             for instrument in instruments:
                 instrument_id = self._ensure(
@@ -246,13 +244,13 @@ class Store:
                 (run_id, step_id, kind, message, now_iso()),
             )
 
-    def run_status(self, row: sqlite3.Row) -> str:
+    def run_status(self, row: Row) -> str:
         if row["status"] == "running" and not _process_alive(row["pid"], row["host"]):
             return "interrupted"
         return str(row["status"])
 
-    def run_row(self, run_id: int) -> sqlite3.Row:
-        row: sqlite3.Row | None = self.conn.execute(
+    def run_row(self, run_id: int) -> Row:
+        row: Row | None = self.conn.execute(
             "SELECT r.*, p.name AS procedure, p.version AS procedure_version, p.sha256 AS procedure_sha256, "
             "p.text AS procedure_text, p.title AS procedure_title, d.serial AS device, d.type AS device_type, "
             "s.name AS site_name, s.height_m, s.gravity_model "
@@ -261,7 +259,7 @@ class Store:
             (run_id,),
         ).fetchone()
         if row is None:
-            raise StorageError(f"{self.path}: there is no run {run_id}")
+            raise StorageError(f"{shown(self.path)}: there is no run {run_id}")
         return row
 
     # --- steps ----------------------------------------------------------------------------------
@@ -281,12 +279,11 @@ class Store:
         """One attempt of a step and all it produced, in one transaction: after a crash a step is
         either wholly recorded or not at all, so resume redoes exactly the unrecorded ones."""
         with self.write() as conn:
-            step_id = _inserted(
-                conn.execute(
-                    "INSERT INTO steps (run_id, path, kind, attempt, state, started, finished, note, error) "
-                    "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                    (run_id, path, kind, attempt, record.state, started, now_iso(), record.note, record.error),
-                )
+            step_id = inserted(
+                conn,
+                "INSERT INTO steps (run_id, path, kind, attempt, state, started, finished, note, error) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                (run_id, path, kind, attempt, record.state, started, now_iso(), record.note, record.error),
             )
             if record.measurements:
                 conn.executemany(
@@ -336,7 +333,7 @@ class Store:
         """Path → the state of the step's latest attempt, in the order the steps were first recorded."""
         return {row["path"]: row["state"] for row in self._latest_attempts(run_id)}
 
-    def _latest_attempts(self, run_id: int) -> list[sqlite3.Row]:
+    def _latest_attempts(self, run_id: int) -> list[Row]:
         return self.conn.execute(
             "SELECT s.path, s.id, s.state FROM steps s WHERE s.run_id = ? AND s.attempt = "
             "(SELECT MAX(attempt) FROM steps t WHERE t.run_id = s.run_id AND t.path = s.path) "
@@ -348,7 +345,7 @@ class Store:
         """Path → step id of each step whose latest attempt is finished: what resume must not redo."""
         return {row["path"]: row["id"] for row in self._latest_attempts(run_id) if row["state"] in FINISHED_STATES}
 
-    def step_measurements(self, step_id: int) -> list[sqlite3.Row]:
+    def step_measurements(self, step_id: int) -> list[Row]:
         return self.conn.execute("SELECT * FROM measurements WHERE step_id = ? ORDER BY id", (step_id,)).fetchall()
 
     def final_measurements(self, run_id: int) -> dict[str, dict[str, dict[str, Any]]]:
@@ -364,7 +361,7 @@ class Store:
                 measured[latest[m["step_id"]]][m["name"]] = dict(m)
         return measured
 
-    def calibration_records(self, run_id: int) -> list[sqlite3.Row]:
+    def calibration_records(self, run_id: int) -> list[Row]:
         """The calibrations a run recorded, with the path of the step that computed each, in order."""
         return self.conn.execute(
             "SELECT c.sensor, c.quantity, c.phase, c.value, c.unit, c.uncertainty, s.path FROM calibrations c "

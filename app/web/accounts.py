@@ -9,14 +9,23 @@ import hashlib
 import hmac
 import re
 import secrets
-import sqlite3
 import threading
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any, Self
 
 from app.errors import NpoError
-from app.storage.connection import StorageError, connect
+from app.storage.connection import (
+    DatabaseError,
+    IntegrityError,
+    Row,
+    StorageError,
+    begin,
+    connect,
+    is_server,
+    rollback,
+    shown,
+)
 from app.storage.store import now_iso
 
 NAME = re.compile(r"^[\w.\-]{1,64}$")
@@ -72,7 +81,7 @@ class Accounts:
     """Users and the console's records, on a connection of their own to the results database."""
 
     def __init__(self, path: str | Path) -> None:
-        self.path = Path(path)
+        self.path: Path | str = path if is_server(path) else Path(path)
         self.conn = connect(self.path)
         self._lock = threading.Lock()
 
@@ -88,21 +97,20 @@ class Accounts:
     def _write(self, sql: str, args: Iterable[Any] = (), many: bool = False) -> None:
         with self._lock:
             try:
-                self.conn.execute("BEGIN IMMEDIATE")
+                begin(self.conn)
                 if many:
                     self.conn.executemany(sql, args)  # type: ignore[arg-type]
                 else:
                     self.conn.execute(sql, tuple(args))
                 self.conn.execute("COMMIT")
-            except sqlite3.IntegrityError:
-                self.conn.execute("ROLLBACK")
+            except IntegrityError:
+                rollback(self.conn)
                 raise
-            except sqlite3.Error as error:
-                if self.conn.in_transaction:
-                    self.conn.execute("ROLLBACK")
-                raise StorageError(f"{self.path}: the results database refused the write ({error})") from None
+            except DatabaseError as error:
+                rollback(self.conn)
+                raise StorageError(f"{shown(self.path)}: the results database refused the write ({error})") from None
 
-    def _read(self, sql: str, args: Iterable[Any] = ()) -> list[sqlite3.Row]:
+    def _read(self, sql: str, args: Iterable[Any] = ()) -> list[Row]:
         with self._lock:
             return self.conn.execute(sql, tuple(args)).fetchall()
 
@@ -115,7 +123,7 @@ class Accounts:
                 "INSERT INTO users (name, password_hash, created, password_set) VALUES (?, ?, ?, ?)",
                 (name, hash_password(password), now, now),
             )
-        except sqlite3.IntegrityError:
+        except IntegrityError:
             raise AccountError(f"there is already a user {name!r}") from None
 
     def set_password(self, name: str, password: str) -> None:
@@ -171,7 +179,8 @@ class Accounts:
         step_id = int(rows[0]["id"])
         people = dict(answers) or {attending: 0}
         self._write(
-            "INSERT OR REPLACE INTO step_users (step_id, user_name, signed_in, answers) VALUES (?, ?, ?, ?)",
+            "INSERT INTO step_users (step_id, user_name, signed_in, answers) VALUES (?, ?, ?, ?) "
+            "ON CONFLICT (step_id, user_name) DO UPDATE SET signed_in = excluded.signed_in, answers = excluded.answers",
             [(step_id, user, int(signed_in), count) for user, count in people.items()],
             many=True,
         )

@@ -30,7 +30,8 @@ from app.web.security import Sessions, WebSession, same_origin, token_ok
 class Console:
     """What `npo serve` configured, and what the routers share (``request.app.state.console``)."""
 
-    db_path: Path
+    db_path: Path | str
+    """A SQLite file, or a lab server's postgresql:// URL."""
     station: Station
     require_sign_in: bool
     operator_sim: bool = False

@@ -39,6 +39,7 @@ from app.session import Bench, Session, resumable, trims
 from app.station import Station
 from app.steps.kind import LiveView
 from app.steps.registry import KINDS
+from app.storage.connection import is_server
 from app.storage.store import FINISHED_STATES, Store
 from app.web.accounts import Accounts
 from app.web.operator import ServerStopping, Verdict, WebOperator
@@ -219,7 +220,7 @@ class RunManager:
     ``operator_sim`` lets the simulated operator answer instead of the browser."""
 
     def __init__(self, db_path: str | Path, station: Station, *, operator_sim: bool = False) -> None:
-        self.db_path = Path(db_path)
+        self.db_path: Path | str = db_path if is_server(db_path) else Path(db_path)
         self.station = station
         self.simulated = sim_control_config(station) is not None
         self.operator_sim = operator_sim

@@ -1,7 +1,8 @@
-"""Engine tests: a results database in a temporary folder."""
+"""Engine tests: a results database of each engine (SQLite in a temporary folder, the suite's server)."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -10,6 +11,6 @@ from app.storage.store import Store
 
 
 @pytest.fixture
-def store(tmp_path: Path) -> Store:
-    with Store(tmp_path / "npo.sqlite") as opened:
+def store(database: Path | str) -> Iterator[Store]:
+    with Store(database) as opened:
         yield opened

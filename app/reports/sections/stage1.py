@@ -12,7 +12,6 @@ not change this protocol when it is rendered again.
 
 from __future__ import annotations
 
-import sqlite3
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -21,6 +20,7 @@ from app.reports.labels import Labels
 from app.reports.plots import trend_plot
 from app.reports.runs import StageRun
 from app.reports.sections.section import Reads, Section
+from app.storage.connection import Row
 from app.storage.history import CalibrationEntry, calibration_history
 from app.storage.store import Store
 from drivers.vocabulary import QUANTITIES, SENSORS
@@ -83,7 +83,7 @@ def _trim(run: StageRun, trim: Reads) -> Trim | None:
     )
 
 
-def _value(record: sqlite3.Row | None) -> tuple[float | None, float | None]:
+def _value(record: Row | None) -> tuple[float | None, float | None]:
     """The value and its expanded uncertainty."""
     if record is None:
         return None, None
@@ -92,7 +92,7 @@ def _value(record: sqlite3.Row | None) -> tuple[float | None, float | None]:
 
 def stage1(store: Store, run: StageRun) -> Stage1:
     records = store.calibration_records(run.run_id)
-    found: dict[tuple[str, str], dict[str, sqlite3.Row]] = {}
+    found: dict[tuple[str, str], dict[str, Row]] = {}
     steps: dict[tuple[str, str], str] = {}
     for record in records:
         found.setdefault((record["sensor"], record["quantity"]), {})[record["phase"]] = record

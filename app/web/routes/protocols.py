@@ -29,7 +29,7 @@ def available(info: dict[str, Any]) -> bool:
     return bool(info["status"] in FINISHED)
 
 
-def render(db_path: Path, run_id: int, lang: str, fmt: str) -> tuple[bytes, str]:
+def render(db_path: Path | str, run_id: int, lang: str, fmt: str) -> tuple[bytes, str]:
     """The protocol's file (``fmt`` html or pdf) in ``lang`` and its file name, written by
     `app.reports.write_protocols` (a campaign stands for its stage runs)."""
     with Store(db_path) as store, tempfile.TemporaryDirectory(prefix="npo-protocol-") as folder:
