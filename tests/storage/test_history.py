@@ -1,5 +1,6 @@
 """History queries: calibrations with the change since the previous one and drift flags, runs, the
-command's filters and formats, the trend plot, and indexed (sargable) query plans."""
+command's filters and formats, the trend plot, and indexed (sargable) query plans; on both engines (a
+SQLite file, the suite's PostgreSQL server)."""
 
 from __future__ import annotations
 
@@ -19,11 +20,11 @@ from app.storage.store import Store
 DATES = {"A": ("2024-01-10", "2025-01-10", "2026-01-10"), "B": ("2025-06-01",)}
 
 
-@pytest.fixture(scope="module")
-def db(tmp_path_factory: pytest.TempPathFactory):
+@pytest.fixture(scope="module", params=["sqlite", "postgresql"])
+def db(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory):
     """Real stage-1 runs on the simulator (and one of stage 2), dated over the years afterwards."""
     folder = tmp_path_factory.mktemp("history")
-    path = folder / "npo.sqlite"
+    path = folder / "npo.sqlite" if request.param == "sqlite" else request.getfixturevalue("postgres").new_database()
     with Store(path) as store:
         for device, dates in DATES.items():
             for number, date in enumerate(dates):
@@ -129,6 +130,7 @@ def test_plot(db, tmp_path, capsys, suffix: str) -> None:
     assert "nothing to plot" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("db", ["sqlite"], indirect=True)  # SQLite's query plans
 def test_queries_use_the_indexes(db) -> None:
     with Store(db) as store:
         plan = " ".join(

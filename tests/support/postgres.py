@@ -83,8 +83,8 @@ class Cluster:
     def log(self) -> Path:
         return self.folder / "server.log"
 
-    def url(self, database: str) -> str:
-        return f"postgresql://postgres@/{database}?host={self.folder}&port={PORT}"
+    def url(self, database: str, user: str = "postgres") -> str:
+        return f"postgresql://{user}@/{database}?host={self.folder}&port={PORT}"
 
     def new_database(self, *, migrated: bool = True) -> str:
         """The URL of a new database: the current schema (cloned from the template), or empty."""

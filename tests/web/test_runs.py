@@ -22,8 +22,8 @@ PETROV = Actor("petrov", True)
 
 
 @pytest.fixture
-def manager(tmp_path: Path):
-    manager = RunManager(tmp_path / "npo.sqlite", parse_station(NO_INSTRUMENTS, "test-station.yaml"))
+def manager(database: Path | str):
+    manager = RunManager(database, parse_station(NO_INSTRUMENTS, "test-station.yaml"))
     yield manager
     manager.shutdown(timeout_s=5)
 
