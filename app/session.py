@@ -133,6 +133,7 @@ class Session:
                 lang=self.bench.lang,
                 parameters=parameters_of(procedure, parameters),
                 parent_run_id=parent_run_id,
+                station_id=self.bench.station.station_id,
             ),
             _instrument_infos(self.bench, names),
         )

@@ -6,6 +6,7 @@ sees objects that satisfy the protocols of `drivers.protocols`.
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as dt
 import importlib
 import re
@@ -16,6 +17,7 @@ from typing import Any
 
 import yaml
 
+from app.errors import NpoError
 from app.maths import earth
 from app.procedures import fields as f
 from app.procedures.model import Where
@@ -177,6 +179,32 @@ class Station:
     site: Site
     instruments: Mapping[str, InstrumentConfig]
     signing: SigningFiles | None = None
+    station_id: str | None = None
+    """The bench's name in a laboratory (``station_id:``, or ``--station-id``): recorded with every run."""
+
+
+STATION_ID = re.compile(r"^[^\W_][\w.\-]{0,63}$")
+
+
+def check_station_id(name: str, where: str) -> str:
+    if not STATION_ID.match(name):
+        raise NpoError(
+            f"{where}: station id {name!r}: use 1 to 64 letters, digits, '.', '_' or '-', a letter or digit first"
+        )
+    return name
+
+
+def named(station: Station, station_id: str | None) -> Station:
+    """The station with the name ``--station-id`` gives it; the file's own name stands, and another refused."""
+    if station_id is None:
+        return station
+    check_station_id(station_id, "--station-id")
+    if station.station_id is not None and station.station_id != station_id:
+        raise NpoError(
+            f"{station.source}: the station file names its station {station.station_id!r}; "
+            f"--station-id {station_id} would rename it (leave --station-id out)"
+        )
+    return dataclasses.replace(station, station_id=station_id)
 
 
 def _scalar(node: yaml.Node) -> Any:
@@ -361,8 +389,19 @@ def parse_station(text: str, source: str) -> Station:
     reader = f.Reader(source, problems)
     root, raw = mapping_document(text, source, "a station file", problems)
     for key, node in raw.items():
-        if key not in ("site", "instruments", "signing"):
-            reader.bad(node, f"unknown key '{key}'; a station file has 'site', 'instruments' and 'signing'")
+        if key not in ("station_id", "site", "instruments", "signing"):
+            reader.bad(
+                node, f"unknown key '{key}'; a station file has 'station_id', 'site', 'instruments' and 'signing'"
+            )
+    station_id = None
+    if "station_id" in raw:
+        value = _scalar(raw["station_id"]) if isinstance(raw["station_id"], yaml.ScalarNode) else None
+        if not isinstance(value, str) or not STATION_ID.match(value):
+            reader.bad(
+                raw["station_id"], "station_id: 1 to 64 letters, digits, '.', '_' or '-', a letter or digit first"
+            )
+        else:
+            station_id = value
     site = _site(raw["site"], reader) if "site" in raw else reader.bad(root, "the station file lacks 'site'")
     instruments: dict[str, InstrumentConfig] = {}
     if "instruments" not in raw:
@@ -380,7 +419,7 @@ def parse_station(text: str, source: str) -> Station:
     signing = _signing(raw["signing"], reader) if "signing" in raw else None
     problems.raise_if_any()
     assert isinstance(site, Site)
-    return Station(source, text, site, instruments, signing)
+    return Station(source, text, site, instruments, signing, station_id)
 
 
 def load_station(path: str | Path) -> Station:

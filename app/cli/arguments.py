@@ -38,3 +38,13 @@ DB_HELP = (
 def add_db(parser: argparse.ArgumentParser) -> None:
     """``--db FILE|URL``, the same for every command that reads or writes results."""
     parser.add_argument("--db", metavar="FILE|URL", help=DB_HELP)
+
+
+def add_station_id(parser: argparse.ArgumentParser) -> None:
+    """``--station-id NAME``: the bench's name in a laboratory, where its station file names none."""
+    parser.add_argument(
+        "--station-id",
+        metavar="NAME",
+        help="the station's name, recorded with every run, where the station file has no station_id "
+        "(a simulator's): two simulated benches are two stations",
+    )

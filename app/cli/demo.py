@@ -6,12 +6,13 @@ import argparse
 import time
 from pathlib import Path
 
+from app.cli.arguments import add_station_id
 from app.cli.progress import TerminalProgress
 from app.procedures.shipped import procedure_path
 from app.reports.sections.registry import load_reported
 from app.session import Bench, Session
 from app.simulator import simulated_operator, simulator_process
-from app.station import load_station
+from app.station import load_station, named
 from app.storage.connection import database_location, shown
 from app.storage.store import Store, count_states
 
@@ -31,6 +32,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     demo.add_argument("--lang", choices=("ru", "en"), default="ru")
     demo.add_argument("--device", default="НПО-001", metavar="SN")
     demo.add_argument("--verbose", action="store_true", help="show every step")
+    add_station_id(demo)
     demo.set_defaults(handler=_demo)
 
 
@@ -73,7 +75,7 @@ def _demo(args: argparse.Namespace) -> int:
     )  # NPO_SIGNING_KEY and NPO_SIGNING_CERT, if set: a bad key stops here, not after the run
     started = time.monotonic()
     with simulator_process(seed=args.seed, lang=args.lang, folder=out) as station_file, Store(database) as store:
-        station = load_station(station_file)
+        station = named(load_station(station_file), args.station_id)
         bench = Bench(station, simulated_operator(station, args.lang), args.lang)
         session = Session(store, bench, listener=TerminalProgress(quiet=not args.verbose))
         try:

@@ -24,6 +24,7 @@ CALIBRATION_COLUMNS = (
     "run_id",
     "date",
     "operator",
+    "station_id",
     "before",
     "before_u",
     "after",
@@ -37,7 +38,18 @@ CALIBRATION_COLUMNS = (
     "limit_kind",
     "exceeded",
 )
-RUN_COLUMNS = ("run_id", "procedure", "version", "device", "operator", "status", "started", "finished", "parent_run_id")
+RUN_COLUMNS = (
+    "run_id",
+    "procedure",
+    "version",
+    "device",
+    "operator",
+    "station_id",
+    "status",
+    "started",
+    "finished",
+    "parent_run_id",
+)
 
 
 def _date(text: str) -> dt.date:
@@ -73,6 +85,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     runs = kinds.add_parser("runs", help="the runs, filtered")
     runs.add_argument("--procedure", metavar="NAME", help="procedure id, e.g. stage1_calibration")
     runs.add_argument("--status", choices=RUN_STATUSES)
+    runs.add_argument("--station", dest="station_id", metavar="NAME", help="the runs of this station")
     _common(runs)
     runs.set_defaults(handler=_runs)
 
@@ -140,6 +153,7 @@ def _runs(args: argparse.Namespace) -> int:
             procedure=args.procedure,
             status=args.status,
             period=Period.of_dates(args.since, args.until),
+            station_id=args.station_id,
         )
     _emit([e.__dict__ for e in entries], RUN_COLUMNS, args.format)
     return 0

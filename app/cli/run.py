@@ -10,7 +10,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from app.cli.arguments import add_db
+from app.cli.arguments import add_db, add_station_id
 from app.cli.progress import TerminalProgress
 from app.errors import NpoError
 from app.procedures.model import Procedure
@@ -19,7 +19,7 @@ from app.procedures.shipped import procedure_path
 from app.reports.sections.registry import load_reported
 from app.session import Bench, Session, resumable, trims
 from app.simulator import simulated_operator, simulator_process
-from app.station import load_station
+from app.station import load_station, named
 from app.storage.connection import database_location, shown
 from app.storage.store import Store, count_states
 from drivers.operator import TerminalOperator
@@ -34,6 +34,7 @@ def _add_bench(parser: argparse.ArgumentParser, required: bool) -> None:
     )
     parser.add_argument("--lang", choices=("ru", "en"), help="language of the operator texts")
     parser.add_argument("--seed", type=int, default=1, help="with --sim: the simulator's seed")
+    add_station_id(parser)
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -71,6 +72,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     listing = kinds.add_parser("list", help="every run")
     add_db(listing)
     listing.add_argument("--json", action="store_true")
+    listing.add_argument("--station", dest="station_id", metavar="NAME", help="only the runs of this station")
     listing.set_defaults(handler=_runs_list)
     show = kinds.add_parser("show", help="one run with its steps and measurements")
     show.add_argument("run_id", type=int)
@@ -121,7 +123,7 @@ def bench_for(args: argparse.Namespace, procedure: Procedure) -> Iterator[Bench]
             )
         else:
             station_file = Path(args.station)
-        station = load_station(station_file)
+        station = named(load_station(station_file), args.station_id)
         lang = args.lang or station.site.lang
         operator = simulated_operator(station, lang) if args.operator_sim else TerminalOperator(lang=lang)
         bench = Bench(station, operator, lang)
@@ -172,24 +174,22 @@ def _resume(args: argparse.Namespace) -> int:
 
 def _runs_list(args: argparse.Namespace) -> int:
     with Store(database_location(args.db)) as store:
-        runs = store.list_runs()
+        runs = store.list_runs(station_id=args.station_id)
     if args.json:
+        columns = ("run_id", "procedure", "device", "operator", "status", "started", "finished", "station_id")
         print(
             json.dumps(
-                [
-                    {k: r[k] for k in ("run_id", "procedure", "device", "operator", "status", "started", "finished")}
-                    for r in runs
-                ],
+                [{k: r[k] for k in columns} for r in runs],
                 ensure_ascii=False,
                 indent=1,
             )
         )
         return 0
-    print(f"{'run':>5}  {'procedure':<20} {'device':<12} {'operator':<14} {'status':<12} started")
+    print(f"{'run':>5}  {'procedure':<20} {'device':<12} {'operator':<14} {'station':<12} {'status':<12} started")
     for r in runs:
         print(
-            f"{r['run_id']:>5}  {r['procedure']:<20} {r['device']:<12} {r['operator']:<14} {r['status']:<12} "
-            f"{r['started']}"
+            f"{r['run_id']:>5}  {r['procedure']:<20} {r['device']:<12} {r['operator']:<14} "
+            f"{r['station_id'] or '—':<12} {r['status']:<12} {r['started']}"
         )
     return 0
 

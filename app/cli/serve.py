@@ -21,9 +21,9 @@ import socket
 import sys
 from pathlib import Path
 
-from app.cli.arguments import add_db
+from app.cli.arguments import add_db, add_station_id
 from app.errors import NpoError
-from app.station import load_station
+from app.station import load_station, named
 from app.storage.connection import database_location, shown
 
 DEFAULT_PORT = 8000
@@ -45,6 +45,7 @@ def register(commands: argparse._SubParsersAction) -> None:
         help="on a simulator: a simulated operator answers every question (the browser watches)",
     )
     add_db(serve)
+    add_station_id(serve)
     serve.add_argument(
         "--host", default="127.0.0.1", help="the address to listen on (default 127.0.0.1; any other needs sign-in)"
     )
@@ -92,7 +93,7 @@ def _serve(args: argparse.Namespace) -> int:
             station_file = stack.enter_context(simulator_process(seed=args.seed, lang=args.lang or "ru"))
         else:
             station_file = Path(args.station)
-        station = load_station(station_file)
+        station = named(load_station(station_file), args.station_id)
         sock = listening_socket(args.host, args.port)
         stack.callback(sock.close)
         host, port = sock.getsockname()[:2]

@@ -60,6 +60,8 @@ class CalibrationEntry:
     date: str
     """When the result was recorded (the ``after`` result's time, else the ``before``'s)."""
     operator: str
+    station_id: str | None
+    """The station that made the calibration (None: an unnamed one)."""
     before: float | None
     before_u: float | None
     after: float | None
@@ -94,6 +96,7 @@ class RunEntry:
     started: str
     finished: str | None
     parent_run_id: int | None
+    station_id: str | None = None
 
 
 @lru_cache(maxsize=256)
@@ -144,7 +147,7 @@ def calibration_history(
             args.append(value)
     rows = store.conn.execute(
         "SELECT c.run_id, c.device_id, c.sensor, c.quantity, c.phase, c.value, c.unit, c.uncertainty, c.created, "
-        "d.serial AS device, r.operator FROM calibrations c JOIN devices d ON d.id = c.device_id "
+        "d.serial AS device, r.operator, r.station_id FROM calibrations c JOIN devices d ON d.id = c.device_id "
         f"JOIN runs r ON r.id = c.run_id WHERE {' AND '.join(where)} "
         "ORDER BY d.serial, c.sensor, c.quantity, c.created, c.id",
         args,
@@ -181,6 +184,7 @@ def calibration_history(
                 run_id=run_id,
                 date=group["date"],
                 operator=first["operator"],
+                station_id=first["station_id"],
                 before=before["value"] if before is not None else None,
                 before_u=before["uncertainty"] if before is not None else None,
                 after=after["value"] if after is not None else None,
@@ -227,6 +231,7 @@ def run_history(
     procedure: str | None = None,
     status: str | None = None,
     period: Period = Period(),
+    station_id: str | None = None,
 ) -> list[RunEntry]:
     """Runs in the period, oldest first. ``interrupted`` covers a run left ``running`` by a process
     that is gone, as ``npo runs`` says."""
@@ -241,6 +246,7 @@ def run_history(
     for clause, value in (
         ("d.serial = ?", device),
         ("p.name = ?", procedure),
+        ("r.station_id = ?", station_id),
         ("r.started >= ?", period.since),
         ("r.started < ?", period.before),
     ):
@@ -248,7 +254,7 @@ def run_history(
             where.append(clause)
             args.append(value)
     rows = store.conn.execute(
-        "SELECT r.id, r.status, r.pid, r.host, r.operator, r.started, r.finished, r.parent_run_id, "
+        "SELECT r.id, r.status, r.pid, r.host, r.operator, r.started, r.finished, r.parent_run_id, r.station_id, "
         "p.name AS procedure, p.version, d.serial AS device FROM runs r "
         "JOIN procedures p ON p.id = r.procedure_id JOIN devices d ON d.id = r.device_id "
         f"WHERE {' AND '.join(where)} ORDER BY r.started, r.id",
@@ -270,6 +276,7 @@ def run_history(
                 row["started"],
                 row["finished"],
                 row["parent_run_id"],
+                row["station_id"],
             )
         )
     return entries

@@ -13,6 +13,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+from app.errors import NpoError
 from app.storage.connection import Connection, Row, StorageError, connect, is_server, shown, transaction
 
 FINISHED_STATES = ("passed", "failed", "skipped")
@@ -91,6 +92,8 @@ class RunInfo:
     lang: str
     parameters: dict[str, Any] = field(default_factory=dict)
     parent_run_id: int | None = None
+    station_id: str | None = None
+    """The station's name in the laboratory; None: an unnamed station."""
 
 
 @dataclass(frozen=True)
@@ -120,6 +123,14 @@ def _process_alive(pid: int | None, host: str | None) -> bool:
     except PermissionError:
         return True
     return True
+
+
+class StationBusy(NpoError):
+    """The station already has a run going, recorded in the database (another process's, perhaps)."""
+
+    def __init__(self, station_id: str, run_id: int) -> None:
+        super().__init__(f"station {station_id} is running run {run_id}: one run at a time on a station")
+        self.run_id = run_id
 
 
 class Store:
@@ -180,11 +191,13 @@ class Store:
                     "g_ms2": info.g_ms2,
                 },
             )
+            if info.station_id is not None and info.parent_run_id is None:
+                self._free_station(conn, info.station_id)
             run_id = inserted(
                 conn,
                 "INSERT INTO runs (procedure_id, device_id, site_id, parent_run_id, procedure_path, operator, station, "
                 "station_text, latitude_deg, g_ms2, parameters_json, software_version, lang, started, "
-                "status, pid, host) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, 'running', ?, ?)",
+                "status, pid, host, station_id) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, 'running', ?, ?, ?)",
                 (
                     procedure_id,
                     device_id,
@@ -202,6 +215,7 @@ class Store:
                     now_iso(),
                     os.getpid(),
                     socket.gethostname(),
+                    info.station_id,
                 ),
             )
             for instrument in instruments:
@@ -221,9 +235,26 @@ class Store:
                 )
         return run_id
 
+    def _free_station(self, conn: Connection, station_id: str, resuming: int | None = None) -> None:
+        """Refuse a second run on a named station (the schema's unique index refuses it too, whoever
+        writes); a run that a process now gone left running is marked interrupted first."""
+        for row in conn.execute(
+            "SELECT id, status, pid, host FROM runs WHERE station_id = ? AND status = 'running' "
+            "AND parent_run_id IS NULL",
+            (station_id,),
+        ).fetchall():
+            if row["id"] == resuming:
+                continue
+            if self.run_status(row) == "running":
+                raise StationBusy(station_id, row["id"])
+            conn.execute("UPDATE runs SET status = 'interrupted', pid = NULL WHERE id = ?", (row["id"],))
+
     def claim_run(self, run_id: int) -> None:
         """Mark an interrupted run as running again in this process (for resume)."""
         with self.write() as conn:
+            row = conn.execute("SELECT station_id, parent_run_id FROM runs WHERE id = ?", (run_id,)).fetchone()
+            if row is not None and row["station_id"] is not None and row["parent_run_id"] is None:
+                self._free_station(conn, row["station_id"], resuming=run_id)
             conn.execute(
                 "UPDATE runs SET status = 'running', finished = NULL, pid = ?, host = ? WHERE id = ?",
                 (os.getpid(), socket.gethostname(), run_id),
@@ -372,10 +403,14 @@ class Store:
     # --- reading back ---------------------------------------------------------------------------
 
     def list_runs(
-        self, device: str | None = None, procedure: str | None = None, status: str | None = None
+        self,
+        device: str | None = None,
+        procedure: str | None = None,
+        status: str | None = None,
+        station_id: str | None = None,
     ) -> list[dict[str, Any]]:
         query = (
-            "SELECT r.id, r.status, r.pid, r.host, r.operator, r.started, r.finished, r.parent_run_id, "
+            "SELECT r.id, r.status, r.pid, r.host, r.operator, r.started, r.finished, r.parent_run_id, r.station_id, "
             "p.name AS procedure, d.serial AS device FROM runs r JOIN procedures p ON p.id = r.procedure_id "
             "JOIN devices d ON d.id = r.device_id WHERE 1 = 1"
         )
@@ -386,6 +421,9 @@ class Store:
         if procedure:
             query += " AND p.name = ?"
             args.append(procedure)
+        if station_id:
+            query += " AND r.station_id = ?"
+            args.append(station_id)
         runs = []
         for row in self.conn.execute(query + " ORDER BY r.id", args):
             state = self.run_status(row)
@@ -401,6 +439,7 @@ class Store:
                     "started": row["started"],
                     "finished": row["finished"],
                     "parent_run_id": row["parent_run_id"],
+                    "station_id": row["station_id"],
                 }
             )
         return runs
@@ -452,6 +491,7 @@ class Store:
             "started": row["started"],
             "finished": row["finished"],
             "station": row["station"],
+            "station_id": row["station_id"],
             "site": row["site_name"],
             "latitude_deg": row["latitude_deg"],
             "height_m": row["height_m"],
