@@ -26,6 +26,8 @@ def test_runs_list_and_show_json(tmp_path: Path, capsys) -> None:
             "run",
             "stage3_kpa5",
             "--sim",
+            "--station-id",
+            "sim-1",
             "--operator-sim",
             "--device",
             "SN-9",
@@ -55,11 +57,12 @@ def test_runs_list_and_show_json(tmp_path: Path, capsys) -> None:
             "status": "passed",
             "started": runs[0]["started"],
             "finished": runs[0]["finished"],
+            "station_id": "sim-1",
         }
     ]
     assert main(["runs", "show", "1", "--db", db, "--json"]) == 0
     shown = json.loads(capsys.readouterr().out)
-    assert shown["run_id"] == 1 and shown["status"] == "passed"
+    assert shown["run_id"] == 1 and shown["status"] == "passed" and shown["station_id"] == "sim-1"
     assert {"path", "kind", "state", "started", "finished"} <= set(shown["steps"][0])
     assert {"step_path", "name", "value", "unit", "low", "high", "verdict"} <= set(shown["measurements"][0])
     verdicts = {m["verdict"] for m in shown["measurements"]}
