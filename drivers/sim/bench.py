@@ -42,6 +42,7 @@ polling and settling, not the model.
 from __future__ import annotations
 
 import datetime as dt
+import os
 from pathlib import Path
 from typing import Any, Literal, Self
 
@@ -337,7 +338,16 @@ class SimulatedBench:
         return "\n".join(lines) + "\n"
 
     def write_station(self, path: str | Path) -> Path:
-        """Write `station_text` to ``path``; returns the path."""
+        """Write `station_text` to ``path``; returns the path.
+
+        Whole or not at all: the text goes to a temporary file beside it, which then replaces
+        ``path`` in one rename. Whoever waits for the file to appear (`app.simulator` polls for
+        it) would otherwise find it created but still empty, a window a loaded machine widens."""
         path = Path(path)
-        path.write_text(self.station_text(), encoding="utf-8")
+        partial = path.with_name(f".{path.name}.{os.getpid()}.partial")
+        try:
+            partial.write_text(self.station_text(), encoding="utf-8")
+            os.replace(partial, path)
+        finally:
+            partial.unlink(missing_ok=True)
         return path

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import io
+import os
 import signal
 import socket
 import subprocess
@@ -57,6 +58,20 @@ def test_station_file_loads_and_every_instrument_answers(bench: SimulatedBench, 
     assert identities["stand"] == "simulator: KPA-5 stand, s/n SIM-KPA5"
     assert identities["gyrocompass"] == "manual: 1Г17 gyrocompass, s/n SIM-1G17"
     assert all(identities[name].startswith("simulator: ") for name in ("dividing_head", "dus_conditions", "trims"))
+
+
+def test_the_station_file_is_replaced_whole_never_rewritten_in_place(bench: SimulatedBench, tmp_path: Path) -> None:
+    """A reader that found the file (as `app.simulator` polls for it) never sees it empty or half
+    written: the text arrives by a rename onto the name, so the file the reader opened is another
+    one, whole, and never truncated under it."""
+    path = bench.write_station(tmp_path / "sim-station.yaml")
+    first = path.read_text(encoding="utf-8")
+    with path.open(encoding="utf-8") as reader:
+        bench.write_station(path)
+        assert os.fstat(reader.fileno()).st_ino != path.stat().st_ino, "rewritten in place"
+        assert reader.read() == first
+    assert path.read_text(encoding="utf-8") == first
+    assert [p.name for p in tmp_path.iterdir()] == ["sim-station.yaml"], "no partial file is left behind"
 
 
 def test_voltmeters_follow_sa1(bench: SimulatedBench, tmp_path: Path) -> None:
