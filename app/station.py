@@ -73,6 +73,7 @@ DRIVERS: dict[str, DriverSpec] = {
             **_SERIAL,
             "timeout_s": float,
             "reset_s": float,
+            "quiet_s": float,
             "range_v": float,
             "nplc": float,
             "reading_memory": int,

@@ -18,9 +18,12 @@ reading of ±9.9E+37 is the overload value: it is refused, never averaged with t
 
 Failures and recovery, in one place (the same on every transport):
 
-* no reply, an incomplete reply, a garbled reply, an instrument error: DriverError at once. A
-  reply that may still arrive late is not waited for again: whatever has arrived by the next
-  command is discarded before it is sent, so it is not taken for the answer to a later query.
+* no reply, an incomplete reply, a garbled reply, an instrument error: DriverError at once. The
+  rest of a garbled reply, or a reply arriving late, must not be taken for the answer to a later
+  query, so before the next command the driver resynchronises: it reads and discards the input
+  until the line has been quiet for ``quiet_s`` (default ``timeout_s``: the silence that says "no
+  reply" also says the instrument has finished talking). An instrument that is still sending after
+  `RESYNC_QUIETS` × ``quiet_s`` of this is a DriverError, not an endless wait.
 * a lost connection (the port, socket or VISA session fails): it is reopened once and the
   operation, which is always idempotent (identify, configure, set the sample count and read), is
   repeated once; the configuration is restored first, since the instrument may have been
@@ -39,6 +42,7 @@ in the instrument's memory. `read_volts` afterwards puts the trigger source and 
 from __future__ import annotations
 
 import re
+import time
 from collections.abc import Callable
 from typing import TypeVar
 
@@ -69,6 +73,8 @@ _MAX_QUEUED_ERRORS = 25
 _MAX_LINE_BYTES = 1024
 _READING_BYTES = 16
 _WAIT_WORTH_ADDING = 0.1
+RESYNC_QUIETS = 10
+"""How many quiet periods' worth of discarding a resynchronisation may take before it gives up."""
 _NUMBER = re.compile(r"\s*[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\s*")
 _ERROR_REPLY = re.compile(r'([+-]?\d+),"(.*)"')
 
@@ -90,8 +96,9 @@ class ScpiDmm:
 
     ``timeout_s`` is the longest silence accepted from the instrument; a ``READ?`` whose integration
     time (samples × NPLC / 50 Hz) is more than a tenth of it gets that time on top, the error query
-    after ``*RST`` gets ``reset_s``. With ``configure=False`` nothing is sent at opening (the
-    instrument is used as set up).
+    after ``*RST`` gets ``reset_s``. ``quiet_s`` (default ``timeout_s``) is the silence awaited
+    after a failed exchange before the next command (module doc). With ``configure=False`` nothing
+    is sent at opening (the instrument is used as set up).
     """
 
     def __init__(
@@ -107,12 +114,14 @@ class ScpiDmm:
         visa_library: str = VISA_LIBRARY,
         timeout_s: float = 2.0,
         reset_s: float = 1.0,
+        quiet_s: float | None = None,
         range_v: float = 10.0,
         nplc: float = 1.0,
         reading_memory: int = READING_MEMORY,
         configure: bool = True,
     ) -> None:
         self.name, self.timeout_s, self.reset_s = name, timeout_s, reset_s
+        self.quiet_s = timeout_s if quiet_s is None else quiet_s
         self.range_v, self.nplc, self.reading_memory = range_v, nplc, reading_memory
         self._trigger: tuple[str, int] = ("IMM", 1)
         self._open_transport = self._opener(port, host, resource, baudrate, parity, stopbits, visa_library)
@@ -314,19 +323,39 @@ class ScpiDmm:
         return self._read_line(command, wait_s, max_bytes)
 
     def _send(self, *commands: str) -> None:
-        """Write the commands, each LF-terminated, in one write; first drop any stale input."""
+        """Write the commands, each LF-terminated, in one write; first resynchronise if the last
+        exchange failed or left bytes behind."""
         port, sent = self._live_port(), "; ".join(commands)
         try:
             if self._stale or self._rx:
-                self._rx.clear()
-                port.discard_input()
-                self._stale = False
+                self._resynchronise(port, sent)
             port.write("".join(f"{command}\n" for command in commands).encode("ascii"))
         except WriteTimeout:
             self._stale = True
             raise self._error(f"write timed out after {self.timeout_s:g} s", sent) from None
         except LinkLost as error:
             raise _LinkLost(sent, error) from error
+
+    def _resynchronise(self, port: Transport, sent: str) -> None:
+        """Discard the input until the line has been quiet for ``quiet_s``: what is still on its
+        way (the rest of a garbled reply, a late one) would otherwise be read as the next answer.
+        Discarding only what has already arrived is not enough: a reply keeps arriving while the
+        driver sends its next command, at 9600 Bd for a second per kilobyte."""
+        self._rx.clear()
+        limit_s = RESYNC_QUIETS * self.quiet_s
+        deadline = time.monotonic() + limit_s
+        port.set_timeout(self.quiet_s)
+        try:
+            while port.read_some():
+                if time.monotonic() > deadline:
+                    raise self._error(
+                        f"the instrument is still sending after {limit_s:g} s of discarding the rest of a "
+                        f"failed reply (resynchronising waits for {self.quiet_s:g} s of silence)",
+                        sent,
+                    )
+        finally:
+            port.set_timeout(self.timeout_s)
+        self._stale = False
 
     def _read_line(self, command: str, wait_s: float, max_bytes: int) -> str:
         """One reply line without its CR LF: chunks as they arrive until LF; a silence ends it.

@@ -10,8 +10,9 @@
 Every transport raises `LinkLost` when the connection fails under it (the driver then reopens it
 once), `WriteTimeout` when a write cannot go out, and `OpenFailed` with the reason when it cannot
 be opened. ``read_some`` returns what has arrived, at least one byte, or nothing after a silence of
-the current timeout. ``rs232`` says whether the instrument is on its RS-232 port, where the 34401A
-needs ``SYSTem:REMote``.
+the current timeout (the driver also resynchronises with it: reading until it returns nothing is
+waiting until the line has been quiet that long). ``rs232`` says whether the instrument is on its
+RS-232 port, where the 34401A needs ``SYSTem:REMote``.
 """
 
 from __future__ import annotations
@@ -50,8 +51,6 @@ class Transport(Protocol):
     def read_some(self) -> bytes: ...
 
     def set_timeout(self, timeout_s: float) -> None: ...
-
-    def discard_input(self) -> None: ...
 
     def close(self) -> None: ...
 
@@ -97,12 +96,6 @@ class SerialTransport:
         except (serial.SerialException, OSError) as error:
             raise LinkLost(str(error)) from error
 
-    def discard_input(self) -> None:
-        try:
-            self._port.reset_input_buffer()
-        except (serial.SerialException, OSError) as error:
-            raise LinkLost(str(error)) from error
-
     def close(self) -> None:
         with contextlib.suppress(serial.SerialException, OSError):
             self._port.close()
@@ -143,19 +136,6 @@ class SocketTransport:
 
     def set_timeout(self, timeout_s: float) -> None:
         self._socket.settimeout(timeout_s)
-
-    def discard_input(self) -> None:
-        timeout = self._socket.gettimeout()
-        self._socket.setblocking(False)
-        try:
-            while self._socket.recv(_READ_CHUNK):
-                pass
-        except (BlockingIOError, InterruptedError):
-            pass
-        except OSError as error:
-            raise LinkLost(error.strerror or str(error)) from error
-        finally:
-            self._socket.settimeout(timeout)
 
     def close(self) -> None:
         with contextlib.suppress(OSError):
@@ -223,16 +203,6 @@ class VisaTransport:
 
     def set_timeout(self, timeout_s: float) -> None:
         self._resource.timeout = _visa_ms(timeout_s)
-
-    def discard_input(self) -> None:
-        """Read whatever is waiting, without waiting (a VISA timeout of 0)."""
-        timeout = self._resource.timeout
-        self._resource.timeout = 0
-        try:
-            while self.read_some():
-                pass
-        finally:
-            self._resource.timeout = timeout
 
     def close(self) -> None:
         """Close the resource; the resource manager stays (PyVISA shares one per library, and closing

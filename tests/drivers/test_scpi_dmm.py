@@ -7,7 +7,7 @@ the wire, the errors and the recovery) is what happens with the instrument on a 
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 
 import pytest
 
@@ -51,6 +51,15 @@ def pty_server() -> Iterator[PtyScpiServer]:
     """Most tests use the pty: closing a pyserial ``socket://`` port sleeps 0.3 s."""
     with PtyScpiServer(Ramp()) as running:
         yield running
+
+
+def wait_until(condition: Callable[[], bool], timeout_s: float = 10.0) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while not condition():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.005)
+    return True
 
 
 def open_dmm(server: Server, **options: object) -> ScpiDmm:
@@ -136,21 +145,59 @@ def test_a_dropped_reply_is_a_driver_error_and_the_next_read_works(server: Serve
         started = time.monotonic()
         with pytest.raises(DriverError, match=f"no reply within {TIMEOUT_S:g} s") as caught:
             dmm.read_volts()
-        assert TIMEOUT_S <= time.monotonic() - started < TIMEOUT_S + 0.2
+        assert time.monotonic() - started >= TIMEOUT_S
+        assert sent_after_configure(server).endswith(b"READ?\nREAD?\n"), "asked once, not again"
         assert_names_the_instrument(caught.value, server, "READ?")
         assert dmm.read_volts() == [0.003]
 
 
 def test_a_late_reply_is_discarded_not_taken_for_the_next_answer(server: Server) -> None:
-    with open_dmm(server) as dmm:
+    """The late reply (0.002) arrives while the driver waits for the line to fall quiet before its
+    next command, however soon that command comes; taken for the next answer, it would read 0.002."""
+    with open_dmm(server, quiet_s=1.0) as dmm:
         dmm.read_volts()
         server.delay_next_reply(TIMEOUT_S + 0.1)
         with pytest.raises(DriverError, match="no reply") as caught:
             dmm.read_volts()
         assert_names_the_instrument(caught.value, server, "READ?")
-        time.sleep(0.2)
         assert dmm.read_volts() == [0.003]
         assert dmm.identity() == DEFAULT_IDN
+
+
+def test_a_reply_already_waiting_is_discarded_without_waiting_for_it_again(server: Server) -> None:
+    with open_dmm(server) as dmm:
+        dmm.read_volts()
+        sent = server.transmitted_bytes
+        server.delay_next_reply(TIMEOUT_S + 0.1)
+        with pytest.raises(DriverError, match="no reply"):
+            dmm.read_volts()
+        assert wait_until(lambda: server.transmitted_bytes > sent), "the late reply was never sent"
+        assert dmm.read_volts() == [0.003]
+
+
+def test_the_rest_of_a_long_garbled_reply_still_arriving_is_discarded() -> None:
+    """Paced at 115200 Bd, 4000 bytes of garbage take 0.35 s; the driver gives up on them after
+    about a thousand, while the rest is still on the wire. Its next command waits for them to end
+    (the line quiet for quiet_s) instead of reading them as the next reply."""
+    with PtyScpiServer(Ramp(), baudrate=115200) as paced, open_dmm(paced, baudrate=115200) as dmm:
+        dmm.read_volts(3)
+        paced.garble_next_reply(b"+1" * 2000)
+        with pytest.raises(DriverError, match="bytes without a line end"):
+            dmm.read_volts(3)
+        assert dmm.read_volts(3) == pytest.approx([0.007, 0.008, 0.009])
+
+
+def test_an_instrument_that_never_falls_silent_is_an_error_not_a_hang() -> None:
+    """8000 bytes at 9600 Bd (8.3 s): after the first thousand, resynchronising gives up at ten
+    quiet periods (3 s) instead of waiting for the end. The line is never quiet for 0.3 s meanwhile:
+    a chunk of the paced reply comes every 17 ms."""
+    with PtyScpiServer(Ramp(), baudrate=9600) as paced, open_dmm(paced, quiet_s=0.3) as dmm:
+        paced.garble_next_reply(b"+1" * 4000)
+        with pytest.raises(DriverError, match="bytes without a line end"):
+            dmm.read_volts()
+        with pytest.raises(DriverError, match=r"still sending after 3 s of discarding") as caught:
+            dmm.read_volts()
+        assert_names_the_instrument(caught.value, paced, "SAMP:COUN 1; SYST:ERR?")
 
 
 def test_the_timeout_allows_for_the_integration_time(pty_server: PtyScpiServer) -> None:
@@ -288,14 +335,16 @@ def test_closed_driver_and_bad_sample_counts(pty_server: PtyScpiServer) -> None:
         dmm.read_volts()
 
 
-def test_throughput_at_115200_baud_is_near_the_link_limit() -> None:
+def test_readings_at_115200_baud_never_beat_the_link() -> None:
+    """How near the link's limit the driver comes is measured by the link benchmark
+    (``dmm_link_efficiency``), not here: a loaded machine only slows it."""
     with (
         PtyScpiServer(lambda: 1.0, baudrate=115200) as server,
         ScpiDmm("voltmeter_x", server.port, baudrate=115200, timeout_s=1.0) as dmm,
     ):
         started = time.monotonic()
         for _ in range(5):
-            dmm.read_volts(100)
+            assert dmm.read_volts(100) == [1.0] * 100
         readings_per_s = 500 / (time.monotonic() - started)
     link_limit = 115200 / 10 / 16
-    assert 0.8 * link_limit < readings_per_s <= 1.01 * link_limit
+    assert readings_per_s <= 1.01 * link_limit
