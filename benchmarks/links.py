@@ -9,12 +9,12 @@
   (``dmm_link_efficiency_1``). ``dmm_driver_vs_bare*`` compare the driver with a bare
   ``os.write``/``os.read`` loop on the same link: the driver's own share of what is lost.
 * ``modbus_vs_bare``: platform polls per second through `drivers.modbus_platform.ModbusPlatform`
-  (``status()``: the one-request poll `run_series` makes — input registers 0–69, status and 16 event
-  slots) ÷ a bare pymodbus client making the same request in a loop, alternating rounds on the same
+  (``status()``: the one-request poll `run_series` makes — input registers 0–71, status, 16 event
+  slots, SAMPLE_COUNT and EVENT_SEQ) ÷ a bare pymodbus client making the same request in a loop, alternating rounds on the same
   simulated Modbus TCP server; the median of the rounds' ratios.
 * ``modbus_rtu_link_efficiency``: the same poll over Modbus RTU on a pty paced at 19200 Bd 8N2
   (`PtyRtuLine` with ``paced``), against the line's own limit: the request (8 bytes) and the reply
-  (145) at 11 bits a character, and the 3.5-character silence that ends each of the two frames.
+  (149) at 11 bits a character, and the 3.5-character silence that ends each of the two frames.
   ``modbus_rtu_vs_bare``: against a bare pymodbus serial client on the same line (which leaves no
   silence before its next request, as the specification requires the driver to).
 * ``dmm_lan_vs_bare``: voltmeter readings per second through the driver on the instrument's LAN

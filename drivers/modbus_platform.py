@@ -5,10 +5,16 @@ Register map: see `drivers.sim.modbus_server` (the simulator implements the same
 Why it is built this way:
 
 * A direction is done when TRAVEL reaches the target, never by the clock: a real drive's speed is
-  not exact, and the simulator may run faster than real time.
+  not exact, and the simulator may run faster than real time. The drive itself stops there (TARGET):
+  a stop decided by the driver's polling would come a poll and a reply late, more on a slow line or
+  after a retry, and the platform would turn past its turns and trip the comparator again (in the
+  simulator at 1000×, a millisecond of scheduling is a second of turning).
 * The drive's FIFO holds only 64 trips; each poll reads the whole status and up to 16 events in one
-  request, then acknowledges what it read (EVENT_ACK; never repeated, since repeating it would drop
-  events that were not read). An overflow (STATUS bit 3) means lost trips: the series fails.
+  request, then acknowledges what it read by the sequence number of the newest event taken
+  (EVENT_ACK: "everything up to s is taken"). Reads and acknowledgements are both idempotent, so
+  both are retried after a timeout: a retried read shows the same events under the same numbers,
+  and an event already taken (by number) is never handed over again; a repeated acknowledgement
+  drops nothing more. An overflow (STATUS bit 3) means lost trips: the series fails.
 * Whatever happens (a DriverError, KeyboardInterrupt, an exception in a callback) the platform is
   stopped before `run_series` returns.
 * Trips reach ``on_event`` as they are read, so a caller storing them loses nothing when a series
@@ -32,12 +38,14 @@ from drivers.errors import DriverError
 from drivers.modbus_link import ModbusLink, float_to_registers, identify, registers_to_float
 from drivers.protocols import ComparatorEvent, Direction, SamplingLegs, SeriesProgress
 
-RUN, DIRECTION, SPEED, EVENT_ACK, SAMPLE_STEP = 0, 1, 2, 4, 5
+RUN, DIRECTION, SPEED, EVENT_ACK, SAMPLE_STEP, TARGET = 0, 1, 2, 4, 5, 7
 ANGLE, TRAVEL, STATUS, EVENT_COUNT, EVENTS = 0, 2, 4, 5, 6
 EVENT_REGISTERS, EVENT_SLOTS = 4, 16
-POLL_REGISTERS = EVENTS + EVENT_REGISTERS * EVENT_SLOTS
-SAMPLE_COUNT = POLL_REGISTERS
+SAMPLE_COUNT = EVENTS + EVENT_REGISTERS * EVENT_SLOTS
 SAMPLE_COUNT_MODULUS = 65536
+EVENT_SEQ = SAMPLE_COUNT + 1
+POLL_REGISTERS = EVENT_SEQ + 1
+SEQ_MODULUS = 0x10000
 STATUS_ROTATING, STATUS_AT_SPEED, STATUS_FAULT, STATUS_OVERFLOW = 1, 2, 4, 8
 
 
@@ -52,6 +60,8 @@ class PlatformStatus:
     fault: bool
     overflow: bool
     events_waiting: int
+    first_event_seq: int = 0
+    """EVENT_SEQ: the sequence number of the oldest waiting event (modulo 65536)."""
     read_at_s: float | None = None
     """time.monotonic() at the middle of the request that read these registers."""
 
@@ -160,7 +170,8 @@ class ModbusPlatform:
             raise ValueError(f"speed must be a positive number of °/s, not {speed_dps!r}")
         if sampling is not None and not (math.isfinite(sampling.step_deg) and sampling.step_deg > 0):
             raise ValueError(f"the sampling step must be a positive number of degrees, not {sampling.step_deg!r}")
-        series = _Series(360.0 * turns, progress, on_event or self.on_event)
+        target = float_to_registers(360.0 * turns)
+        series = _Series(registers_to_float(*target), progress, on_event or self.on_event)
         try:
             self.stop()
             self._discard_stale_events()
@@ -169,6 +180,9 @@ class ModbusPlatform:
                 float_to_registers(speed_dps),
                 idempotent=True,
                 sent=f"write SPEED (registers 2-3) = {speed_dps:g} °/s",
+            )
+            self._link.write_registers(
+                TARGET, target, idempotent=True, sent=f"write TARGET (registers 7-8) = {series.target_deg:g}°"
             )
             step_deg = self._set_sample_step(sampling.step_deg) if sampling is not None else 0.0
             for direction in ("fwd", "rev"):
@@ -210,8 +224,9 @@ class ModbusPlatform:
         sampling.leg_stopped(direction, angles)
 
     def _turn(self, series: _Series, direction: Direction) -> None:
-        """One direction: start, follow TRAVEL to the target while draining events, stop and wait for
-        the drive to report it has stopped (so a successful series ends with the platform stopped)."""
+        """One direction: start, follow TRAVEL to the target (where the drive stops by itself) while
+        draining events, then RUN=0 and wait for the drive to report it has stopped (so a successful
+        series ends with the platform stopped, whatever the drive made of TARGET)."""
         self._link.write_register(
             DIRECTION,
             int(direction == "rev"),
@@ -285,12 +300,12 @@ class ModbusPlatform:
             pending.add_note(f"stopping the platform afterwards failed too: {exc}")
 
     def _discard_stale_events(self) -> None:
-        """Drop trips left in the FIFO by whatever ran before: they belong to no series."""
+        """Drop trips left in the FIFO by whatever ran before, read or not: they belong to no series."""
         for _ in range(_DRAIN_POLLS):
             status, _events = self._poll()
             if not status.events_waiting:
                 return
-            self._acknowledge(min(status.events_waiting, EVENT_SLOTS))
+            self._acknowledge((status.first_event_seq + status.events_waiting - 1) % SEQ_MODULUS)
         raise self._fifo_does_not_drain()
 
     def _fifo_does_not_drain(self) -> DriverError:
@@ -313,6 +328,7 @@ class ModbusPlatform:
             fault=bool(r[STATUS] & STATUS_FAULT),
             overflow=bool(r[STATUS] & STATUS_OVERFLOW),
             events_waiting=r[EVENT_COUNT],
+            first_event_seq=r[EVENT_SEQ],
             read_at_s=read_at_s,
         )
         if not math.isfinite(status.travel_deg):
@@ -330,7 +346,7 @@ class ModbusPlatform:
         return status, events
 
     def _poll_and_take(self, series: _Series) -> tuple[PlatformStatus, bool]:
-        """Poll, check the alarms, hand over and acknowledge the events read.
+        """Poll, check the alarms, hand over the events not taken before, acknowledge them.
 
         Returns the status and whether more events are waiting than one poll could read.
         """
@@ -342,12 +358,17 @@ class ModbusPlatform:
                 "the event FIFO overflowed (STATUS bit 3): comparator trips were lost", sent=_POLL_SENT
             )
         if events:
-            self._acknowledge(len(events))
-            series.take(events)
+            numbered = [((status.first_event_seq + j) % SEQ_MODULUS, event) for j, event in enumerate(events)]
+            fresh = [(seq, event) for seq, event in numbered if series.is_new(seq)]
+            series.take([event for _, event in fresh])
+            if fresh:
+                series.taken_through = fresh[-1][0]
+            if series.taken_through is not None:
+                self._acknowledge(series.taken_through)
         return status, status.events_waiting > len(events)
 
-    def _acknowledge(self, k: int) -> None:
-        self._link.write_register(EVENT_ACK, k, idempotent=False, sent=f"write EVENT_ACK (register 4) = {k}")
+    def _acknowledge(self, seq: int) -> None:
+        self._link.write_register(EVENT_ACK, seq, idempotent=True, sent=f"write EVENT_ACK (register 4) = {seq}")
 
     def _checked_angle(self, angle_deg: float, what: str) -> float:
         # float32 rounds angles just below 360° up to 360.0
@@ -357,7 +378,8 @@ class ModbusPlatform:
 
 
 _POLL_SENT = f"read input registers 0-{POLL_REGISTERS - 1}"
-# a stopped platform's FIFO (64 events) empties in 4 reads of 16; more means acknowledging does not work
+# acknowledging everything waiting empties a stopped platform's FIFO at once; trips of the lagging
+# ДУС signal may follow, but more polls than this mean acknowledging does not work
 _DRAIN_POLLS = 8
 # a trip this close to where the platform stood still was recorded at the standstill (float32 angles)
 _STANDSTILL_DEG = 1e-3
@@ -423,6 +445,15 @@ class _Series:
         self.dropped_after_stop = 0
         self.stop_travel_deg = 0.0
         """TRAVEL once the current direction had stopped."""
+        self.taken_through: int | None = None
+        """The sequence number of the newest event taken (None before the first)."""
+
+    def is_new(self, seq: int) -> bool:
+        """Whether the event numbered ``seq`` comes after the newest taken (modulo 65536: the FIFO's
+        64 events are never half the numbers apart)."""
+        if self.taken_through is None:
+            return True
+        return 0 < (seq - self.taken_through) % SEQ_MODULUS < SEQ_MODULUS // 2
 
     def stopped(self, direction: Direction, angle_deg: float) -> None:
         """The platform stands at ``angle_deg``: trips at that angle, taken or to come, are dropped."""

@@ -1,5 +1,5 @@
 """The platform's drive: its motion as pieces of constant rate (start time, unwrapped angle, rate),
-RUN, direction, speed and a fault, and what its status registers report."""
+RUN, direction, speed, a target travel and a fault, and what its status registers report."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ import numpy as np
 from drivers.sim.fifo import Trip
 
 Direction = Literal["fwd", "rev"]
+_TARGET_ROUNDING_DEG = 1e-6
 
 
 @dataclass(frozen=True)
@@ -56,6 +57,8 @@ class Drive:
         self.run_start_deg = 0.0
         self.t_stop = 0.0
         self.fault = False
+        self.target_travel_deg: float | None = None
+        """Where a run stops by itself (degrees of travel either way); None: it turns until RUN=0."""
 
     def angle_at(self, t_s: np.ndarray) -> np.ndarray:
         """Unwrapped platform angle (degrees) at the given simulated times."""
@@ -71,6 +74,31 @@ class Drive:
     def rate_at(self, t_s: float) -> float:
         idx = max(int(np.searchsorted(np.asarray(self.seg_t), t_s, side="right")) - 1, 0)
         return self.seg_r[idx]
+
+    def target_reached_at(self, t_s: float) -> float | None:
+        """The simulated time, from ``t_s`` on, at which the run reaches its target travel (``t_s``
+        itself if it is there already); None without a run, a target or motion."""
+        target, rate = self.target_travel_deg, self.seg_r[-1]
+        if not self.running or target is None or rate == 0.0:
+            return None
+        travel = self.angle(t_s) - self.run_start_deg
+        if abs(travel) >= target:
+            return t_s
+        return t_s + ((target - travel) / rate if rate > 0 else (target + travel) / -rate)
+
+    def stop(self, t_s: float, rev_speed_ratio: float) -> None:
+        self.running = False
+        self.t_stop = t_s
+        self.new_piece(t_s, rev_speed_ratio)
+
+    def stop_at_target(self, t_s: float, rev_speed_ratio: float) -> None:
+        """Stop on reaching the target: at exactly the start's angle plus or minus the target travel
+        (which the time of arrival gives to rounding), or where the platform is if it was beyond."""
+        assert self.target_travel_deg is not None
+        travel = self.angle(t_s) - self.run_start_deg
+        self.stop(t_s, rev_speed_ratio)
+        if abs(abs(travel) - self.target_travel_deg) < _TARGET_ROUNDING_DEG:
+            self.seg_a[-1] = self.run_start_deg + math.copysign(self.target_travel_deg, travel)
 
     def fastest_rate_dps(self) -> float:
         """The largest speed of the motion still remembered."""
@@ -134,3 +162,7 @@ class PlatformState:
     overflow: bool
     events_waiting: int
     events: tuple[Trip, ...] = ()
+    first_event_seq: int = 1
+    """The number of the oldest waiting trip (trips kept by the FIFO are numbered from 1), or of the
+    next one when none waits."""
+    target_travel_deg: float | None = None

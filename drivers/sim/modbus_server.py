@@ -17,16 +17,22 @@ one RTU line (``control_unit=None``) and the control unit alone on TCP::
 
 Platform register map (unit ``platform_unit``, default 1; float32 big-endian, high word first):
 
-* holding 0 RUN (0 stop, 1 rotate; going to 1 resets TRAVEL, the overflow flag and SAMPLE_COUNT),
-  1 DIRECTION (0 forward, ε increasing; 1 reverse), 2–3 SPEED float32 °/s > 0, 4 EVENT_ACK (write k:
-  drop the k oldest events; reads back the last k written), 5–6 SAMPLE_STEP float32 degrees ≥ 0 (the
-  sampling output: a trigger pulse each time ε crosses a multiple of it while rotating; 0 off,
-  `drivers.sim.sampling_output`). Invalid values are refused with ILLEGAL_VALUE.
+* holding 0 RUN (0 stop, 1 rotate; going to 1 resets TRAVEL, the overflow flag and SAMPLE_COUNT;
+  reads 0 once the drive has stopped by itself), 1 DIRECTION (0 forward, ε increasing; 1 reverse),
+  2–3 SPEED float32 °/s > 0, 4 EVENT_ACK (write s: every event up to and including sequence number s
+  has been taken, drop them; a number already dropped drops nothing, so a repeated write is
+  harmless; one ahead of the events waiting is refused; reads back the last s written), 5–6
+  SAMPLE_STEP float32 degrees ≥ 0 (the sampling output: a trigger pulse each time ε crosses a
+  multiple of it while rotating; 0 off, `drivers.sim.sampling_output`), 7–8 TARGET float32 degrees
+  ≥ 0 (while RUN=1 the drive stops by itself when |TRAVEL| reaches TARGET; 0: no target, it turns
+  until RUN=0). Invalid values are refused with ILLEGAL_VALUE.
 * input 0–1 ANGLE float32 ε in [0, 360), 2–3 TRAVEL float32 signed degrees since RUN went to 1,
   4 STATUS (bit0 rotating, bit1 at speed, bit2 fault, bit3 FIFO overflowed), 5 EVENT_COUNT,
   6+4j … 9+4j EVENT j for j = 0…15, oldest first: float32 angle, slope (1 rising, 0 falling),
   direction (0 fwd, 1 rev); unused event slots read 0; 70 SAMPLE_COUNT, the sampling output's pulses
-  since RUN last went to 1 (modulo 65536).
+  since RUN last went to 1 (modulo 65536); 71 EVENT_SEQ, the sequence number of EVENT 0 (the trips
+  the FIFO keeps are numbered 1, 2, … modulo 65536; EVENT j is EVENT_SEQ + j; with no event
+  waiting, the number the next one will get).
 
 SA1 relay module (unit ``relay_unit``, default 2): one coil at ``coil_address`` (default 0); coil on
 means «ω» and off «a» (``omega_when_coil_on=False`` swaps them). Writing the coil switches the model's
@@ -82,13 +88,15 @@ from drivers.sim.sampling_output import SamplingOutput
 from drivers.sim.sensors import KNOBS
 
 # holding registers
-RUN, DIRECTION, SPEED, EVENT_ACK, SAMPLE_STEP = 0, 1, 2, 4, 5
-HOLDING_COUNT = 7
+RUN, DIRECTION, SPEED, EVENT_ACK, SAMPLE_STEP, TARGET = 0, 1, 2, 4, 5, 7
+HOLDING_COUNT = 9
 # input registers
 ANGLE, TRAVEL, STATUS, EVENT_COUNT, EVENTS = 0, 2, 4, 5, 6
 EVENT_REGISTERS, EVENT_SLOTS = 4, 16
 SAMPLE_COUNT = EVENTS + EVENT_REGISTERS * EVENT_SLOTS
-INPUT_COUNT = SAMPLE_COUNT + 1
+EVENT_SEQ = SAMPLE_COUNT + 1
+INPUT_COUNT = EVENT_SEQ + 1
+SEQ_MODULUS = 0x10000
 STATUS_ROTATING, STATUS_AT_SPEED, STATUS_FAULT, STATUS_OVERFLOW = 1, 2, 4, 8
 IDENTITY_ADDRESS, IDENTITY_REGISTERS = 100, 16
 
@@ -218,6 +226,7 @@ class _PlatformUnit:
             *float_registers(st.speed_dps),
             self.last_ack,
             *float_registers(self.sampling.step_deg),
+            *float_registers(st.target_travel_deg or 0.0),
         ]
 
     def input_image(self) -> list[int]:
@@ -236,7 +245,7 @@ class _PlatformUnit:
         ]
         for trip in st.events:
             image += [*float_registers(trip.angle_deg), int(trip.slope == "up"), int(trip.direction == "rev")]
-        return image + [0] * (SAMPLE_COUNT - len(image)) + [self.sampling.count]
+        return image + [0] * (SAMPLE_COUNT - len(image)) + [self.sampling.count, st.first_event_seq % SEQ_MODULUS]
 
     def write(self, address: int, values: list[int]) -> ExcCodes | None:
         """Apply a holding-register write to the model, all or nothing."""
@@ -247,6 +256,7 @@ class _PlatformUnit:
             new[address + i] = int(value)
         touched = set(range(address, address + len(values)))
         speed_dps = registers_float(new[SPEED], new[SPEED + 1])
+        target_deg = registers_float(new[TARGET], new[TARGET + 1])
         if new[RUN] not in (0, 1) or new[DIRECTION] not in (0, 1):
             return ExcCodes.ILLEGAL_VALUE
         if touched & {SPEED, SPEED + 1} and not (math.isfinite(speed_dps) and speed_dps > 0):
@@ -254,18 +264,35 @@ class _PlatformUnit:
         step_deg = registers_float(new[SAMPLE_STEP], new[SAMPLE_STEP + 1])
         if touched & {SAMPLE_STEP, SAMPLE_STEP + 1} and not (math.isfinite(step_deg) and step_deg >= 0):
             return ExcCodes.ILLEGAL_VALUE
-        if touched & {SAMPLE_STEP, SAMPLE_STEP + 1}:
-            self.sampling.set_step_deg(step_deg)
-        if touched & {SPEED, SPEED + 1}:
-            self.model.set_speed_dps(speed_dps)
-        if DIRECTION in touched:
-            self.model.set_direction("rev" if new[DIRECTION] else "fwd")
-        if RUN in touched:
-            self.model.set_running(bool(new[RUN]))
-        if EVENT_ACK in touched:
-            self.last_ack = new[EVENT_ACK]
-            self.model.ack_events(new[EVENT_ACK])
+        if touched & {TARGET, TARGET + 1} and not (math.isfinite(target_deg) and target_deg >= 0):
+            return ExcCodes.ILLEGAL_VALUE
+        with self.model._lock:  # the acknowledgement counts from the oldest event: one consistent state
+            if EVENT_ACK in touched:
+                taken = self._taken_through(new[EVENT_ACK])
+                if taken is None:
+                    return ExcCodes.ILLEGAL_VALUE
+                self.last_ack = new[EVENT_ACK]
+                self.model.ack_events(taken)
+            if touched & {SAMPLE_STEP, SAMPLE_STEP + 1}:
+                self.sampling.set_step_deg(step_deg)
+            if touched & {SPEED, SPEED + 1}:
+                self.model.set_speed_dps(speed_dps)
+            if touched & {TARGET, TARGET + 1}:
+                self.model.set_target_travel_deg(target_deg)
+            if DIRECTION in touched:
+                self.model.set_direction("rev" if new[DIRECTION] else "fwd")
+            if RUN in touched:
+                self.model.set_running(bool(new[RUN]))
         return None
+
+    def _taken_through(self, seq: int) -> int | None:
+        """How many of the waiting events an acknowledgement through sequence number ``seq`` drops:
+        0 for a number already dropped (a repeat), None for one ahead of every event waiting."""
+        st = self.model.platform_state()
+        k = (seq - st.first_event_seq + 1) % SEQ_MODULUS
+        if k <= st.events_waiting:
+            return k
+        return 0 if k > SEQ_MODULUS // 2 else None
 
     serve = _serve_registers
 

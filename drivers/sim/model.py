@@ -29,7 +29,10 @@ Simplifications, documented because tests rely on them:
   (``τ`` plus two samples); standing still, noise alone never trips it;
 * the comparator's initial state (on the first start) is the sign of the first sample;
 * the event FIFO refuses new trips when full (the newest are lost) and sets a sticky overflow flag,
-  cleared when RUN next goes to 1.
+  cleared when RUN next goes to 1; the trips it keeps are numbered in order from 1
+  (``first_event_seq`` is the number of the oldest waiting, or of the next to come);
+* with a target travel set (`set_target_travel_deg`), the drive stops by itself exactly when
+  |TRAVEL| reaches it, at that simulated instant, however late the next call comes.
 
 Clock: with ``time_scale=None`` the model only moves when ``advance(dt_s)`` is called (unit tests);
 with a number, every public call first advances the model by the wall-clock time elapsed since the
@@ -160,7 +163,22 @@ class DeviceModel:
         self._advance(dt_s)
 
     def _advance(self, dt_s: float) -> None:
-        t_end = self._t_s + dt_s
+        t_start, t_end = self._t_s, self._t_s + dt_s
+        t_target = self.drive.target_reached_at(self._t_s)
+        if t_target is not None and t_target <= t_end:
+            self._run_comparator(t_target)
+            self._t_s = t_target
+            self.drive.stop_at_target(self._t_s, self.rev_speed_ratio)
+        self._run_comparator(t_end)
+        if self._listeners and t_end > t_start:
+            pieces = self.drive.motion(t_start, t_end)
+            for listener in self._listeners:
+                listener.advanced(pieces)
+        self._t_s = t_end
+        needed = [t for t in (listener.history_needed_from_s() for listener in self._listeners) if t is not None]
+        self.drive.forget_before(min(self._t_s, self.comparator.t_sample, *needed) - self.dus_delay_s - 1.0)
+
+    def _run_comparator(self, t_end: float) -> None:
         self.comparator.run(
             t_end,
             self._comparator_signal,
@@ -169,13 +187,6 @@ class DeviceModel:
             max_step_deg=self.max_step_deg,
             delay_s=self.dus_delay_s,
         )
-        if self._listeners and t_end > self._t_s:
-            pieces = self.drive.motion(self._t_s, t_end)
-            for listener in self._listeners:
-                listener.advanced(pieces)
-        self._t_s = t_end
-        needed = [t for t in (listener.history_needed_from_s() for listener in self._listeners) if t is not None]
-        self.drive.forget_before(min(self._t_s, self.comparator.t_sample, *needed) - self.dus_delay_s - 1.0)
 
     # --------------------------------------------------------------- attitude
     @_locked
@@ -414,10 +425,22 @@ class DeviceModel:
                 self.comparator.reseed(self._t_s, self._comparator_signal, self.comparator_hysteresis_v)
             for listener in self._listeners:
                 listener.run_started()
+            self._stop_at_target_if_reached()
         elif not running and drive.running:
-            drive.running = False
-            drive.t_stop = self._t_s
-            drive.new_piece(self._t_s, self.rev_speed_ratio)
+            drive.stop(self._t_s, self.rev_speed_ratio)
+
+    @_locked
+    def set_target_travel_deg(self, target_deg: float | None) -> None:
+        """The travel (degrees, either way) at which a run stops by itself; None or 0: none, the
+        platform turns until told to stop. A target already reached stops the platform at once."""
+        if target_deg is not None and not (math.isfinite(target_deg) and target_deg >= 0):
+            raise ValueError(f"a target travel is a finite number of degrees ≥ 0, not {target_deg!r}")
+        self.drive.target_travel_deg = float(target_deg) if target_deg else None
+        self._stop_at_target_if_reached()
+
+    def _stop_at_target_if_reached(self) -> None:
+        if self.drive.target_reached_at(self._t_s) == self._t_s:
+            self.drive.stop_at_target(self._t_s, self.rev_speed_ratio)
 
     @_locked
     def set_direction(self, direction: Direction) -> None:
@@ -457,6 +480,8 @@ class DeviceModel:
             overflow=self.fifo.overflow,
             events_waiting=len(self.fifo.waiting),
             events=tuple(self.fifo.peek(n_events)),
+            first_event_seq=self.fifo.first_seq,
+            target_travel_deg=drive.target_travel_deg,
         )
 
     @_locked

@@ -1,7 +1,7 @@
 """The Modbus drivers byte for byte, against frames written by hand from the specifications and the
 register map of docs/instruments.md — not from our simulator, so a misreading the driver and the
 simulator share is caught here (the sampling output's SAMPLE_STEP, holding 5–6, and SAMPLE_COUNT,
-input 70, included).
+input 70, the drive's TARGET, holding 7–8, and EVENT_SEQ, input 71, included).
 
 Sources: MODBUS Application Protocol Specification V1.1b3 (function codes, PDU layouts, exception
 replies, Read Device Identification §6.21, its example of function 3: read registers 108–110 of
@@ -73,9 +73,10 @@ COIL_ON, COIL_OFF = frame("02 01 01 01 90 0C"), frame("02 01 01 00 51 CC")
 WRITE_COIL_ON = frame("02 05 00 00 FF 00 8C 09")
 RUN_0, RUN_1 = frame("01 06 00 00 00 00 89 CA"), frame("01 06 00 00 00 01 48 0A")
 DIRECTION_FWD, DIRECTION_REV = frame("01 06 00 01 00 00 D8 0A"), frame("01 06 00 01 00 01 19 CA")
-ACK_1 = frame("01 06 00 04 00 01 09 CB")
+ACK_1 = frame("01 06 00 04 00 01 09 CB")  # taken through event number 1
 SPEED_6 = (frame("01 10 00 02 00 02 04 40 C0 00 00 67 8A"), frame("01 10 00 02 00 02 E0 08"))
-POLL = frame("01 04 00 00 00 46 71 F8")
+TARGET_1 = (frame("01 10 00 07 00 02 04 3F 80 00 00 BF B5"), frame("01 10 00 07 00 02 F0 09"))
+POLL = frame("01 04 00 00 00 48 F0 3C")
 
 
 def identification_reply(unit: int, vendor: bytes, product: bytes, revision: bytes) -> bytes:
@@ -90,9 +91,13 @@ def poll_reply(
     travel_deg: float,
     status: int,
     events: list[tuple[float, int, int]] = (),  # type: ignore[assignment]
+    *,
+    first_seq: int,
+    sample_count: int = 0,
 ) -> bytes:
-    """Input registers 0–69 of the drive as docs/instruments.md lays them out: ANGLE, TRAVEL (float32,
-    high word first), STATUS, EVENT_COUNT, then 16 slots of angle (float32), slope, direction."""
+    """Input registers 0–71 of the drive as docs/instruments.md lays them out: ANGLE, TRAVEL (float32,
+    high word first), STATUS, EVENT_COUNT, 16 slots of angle (float32), slope, direction, then
+    SAMPLE_COUNT and EVENT_SEQ, the number of the first slot's event."""
     registers = [
         *struct.unpack(">HH", struct.pack(">f", angle_deg)),
         *struct.unpack(">HH", struct.pack(">f", travel_deg)),
@@ -100,8 +105,8 @@ def poll_reply(
     registers += [status, len(events)]
     for angle, slope, direction in events:
         registers += [*struct.unpack(">HH", struct.pack(">f", angle)), slope, direction]
-    registers += [0] * (70 - len(registers))
-    return with_crc(bytes([0x01, 0x04, 140]) + struct.pack(">70H", *registers))
+    registers += [0] * (70 - len(registers)) + [sample_count, first_seq]
+    return with_crc(bytes([0x01, 0x04, 144]) + struct.pack(">72H", *registers))
 
 
 # --------------------------------------------------------------------- tests
@@ -171,25 +176,57 @@ def test_a_relay_that_does_not_follow_is_an_error() -> None:
 
 
 def test_a_series_frame_by_frame() -> None:
-    """One series of 1/360 turn (1°) each way at 6 °/s, on a drive that gets there at once: every
-    request the driver makes, in order, and the one trip it reports acknowledged."""
-    stopped_here = poll_reply(10.0, 0.0, 0)
+    """One series of 1/360 turn (1°) each way at 6 °/s, on a drive that gets there at once and
+    stops itself at TARGET: every request the driver makes, in order, and the one trip it reports
+    acknowledged by its number."""
     script = [
         (RUN_0, RUN_0),
-        (POLL, stopped_here),  # nothing stale in the FIFO
+        (POLL, poll_reply(10.0, 0.0, 0, first_seq=1)),  # nothing stale in the FIFO
         SPEED_6,
+        TARGET_1,
         (DIRECTION_FWD, DIRECTION_FWD),
         (RUN_1, RUN_1),
-        (POLL, poll_reply(11.0, 1.0, 0b11, [(10.5, 1, 0)])),  # rotating at speed, one trip waiting
+        (POLL, poll_reply(11.0, 1.0, 0, [(10.5, 1, 0)], first_seq=1)),  # stopped at 1°, trip number 1
         (ACK_1, ACK_1),
         (RUN_0, RUN_0),
-        (POLL, poll_reply(11.0, 1.0, 0)),
+        (POLL, poll_reply(11.0, 1.0, 0, first_seq=2)),
         (DIRECTION_REV, DIRECTION_REV),
         (RUN_1, RUN_1),
-        (POLL, poll_reply(10.0, -1.0, 0b11)),
+        (POLL, poll_reply(10.0, -1.0, 0, first_seq=2)),
         (RUN_0, RUN_0),
-        (POLL, poll_reply(10.0, -1.0, 0)),
-        (POLL, poll_reply(10.0, -1.0, 0)),  # after settle_s: no late trips
+        (POLL, poll_reply(10.0, -1.0, 0, first_seq=2)),
+        (POLL, poll_reply(10.0, -1.0, 0, first_seq=2)),  # after settle_s: no late trips
+    ]
+    with ScriptedPeer(script) as peer:
+        with ModbusPlatform(port=str(peer.address), settle_s=0.0, **LINE) as platform:
+            events = platform.run_series(1 / 360, 6.0)
+        peer.check()
+    assert events == [ComparatorEvent("fwd", "up", 10.5)]
+
+
+def test_a_lost_acknowledgement_is_repeated_and_a_trip_shown_again_is_taken_once() -> None:
+    """The reply to EVENT_ACK is lost: the driver sends the same number again, which drops nothing
+    more however often the drive executes it. The drive then still shows trip number 1 (it drops
+    acknowledged trips a poll late): taken already, it is not handed over twice."""
+    script = [
+        (RUN_0, RUN_0),
+        (POLL, poll_reply(10.0, 0.0, 0, first_seq=1)),
+        SPEED_6,
+        TARGET_1,
+        (DIRECTION_FWD, DIRECTION_FWD),
+        (RUN_1, RUN_1),
+        (POLL, poll_reply(11.0, 1.0, 0, [(10.5, 1, 0)], first_seq=1)),
+        (ACK_1, b""),
+        (ACK_1, ACK_1),
+        (RUN_0, RUN_0),
+        (POLL, poll_reply(11.0, 1.0, 0, [(10.5, 1, 0)], first_seq=1)),
+        (ACK_1, ACK_1),
+        (DIRECTION_REV, DIRECTION_REV),
+        (RUN_1, RUN_1),
+        (POLL, poll_reply(10.0, -1.0, 0, first_seq=2)),
+        (RUN_0, RUN_0),
+        (POLL, poll_reply(10.0, -1.0, 0, first_seq=2)),
+        (POLL, poll_reply(10.0, -1.0, 0, first_seq=2)),
     ]
     with ScriptedPeer(script) as peer:
         with ModbusPlatform(port=str(peer.address), settle_s=0.0, **LINE) as platform:
@@ -267,24 +304,25 @@ def test_a_sampled_series_frame_by_frame() -> None:
     each direction, SAMPLE_COUNT read after each stop, the pulses' angles handed over, the output off."""
     script = [
         (RUN_0, RUN_0),
-        (POLL, poll_reply(10.0, 0.0, 0)),
+        (POLL, poll_reply(10.0, 0.0, 0, first_seq=1)),
         SPEED_6,
+        TARGET_1,
         write_step(0.5),
         (READ_ANGLE, with_crc(bytes.fromhex("01 04 04") + struct.pack(">f", 10.0))),
         (DIRECTION_FWD, DIRECTION_FWD),
         (RUN_1, RUN_1),
-        (POLL, poll_reply(11.0, 1.0, 0b11)),
+        (POLL, poll_reply(11.0, 1.0, 0b11, first_seq=1, sample_count=2)),
         (RUN_0, RUN_0),
-        (POLL, poll_reply(11.0, 1.0, 0)),
+        (POLL, poll_reply(11.0, 1.0, 0, first_seq=1, sample_count=2)),
         (READ_SAMPLE_COUNT, sample_count_reply(2)),
         (READ_ANGLE, with_crc(bytes.fromhex("01 04 04") + struct.pack(">f", 11.0))),
         (DIRECTION_REV, DIRECTION_REV),
         (RUN_1, RUN_1),
-        (POLL, poll_reply(10.0, -1.0, 0b11)),
+        (POLL, poll_reply(10.0, -1.0, 0b11, first_seq=1, sample_count=2)),
         (RUN_0, RUN_0),
-        (POLL, poll_reply(10.0, -1.0, 0)),
+        (POLL, poll_reply(10.0, -1.0, 0, first_seq=1, sample_count=2)),
         (READ_SAMPLE_COUNT, sample_count_reply(2)),
-        (POLL, poll_reply(10.0, -1.0, 0)),
+        (POLL, poll_reply(10.0, -1.0, 0, first_seq=1, sample_count=2)),
         write_step(0.0),
     ]
     recorder = Recorder()
@@ -302,7 +340,14 @@ def test_a_sampled_series_frame_by_frame() -> None:
 
 def test_a_drive_without_the_sampling_output_is_named() -> None:
     refused = frame("01 90 02 CD C1")
-    script = [(RUN_0, RUN_0), (POLL, poll_reply(10.0, 0.0, 0)), SPEED_6, (write_step(0.5)[0], refused), (RUN_0, RUN_0)]
+    script = [
+        (RUN_0, RUN_0),
+        (POLL, poll_reply(10.0, 0.0, 0, first_seq=1)),
+        SPEED_6,
+        TARGET_1,
+        (write_step(0.5)[0], refused),
+        (RUN_0, RUN_0),
+    ]
     with ScriptedPeer(script) as peer:
         with (
             ModbusPlatform(port=str(peer.address), settle_s=0.0, **LINE) as platform,

@@ -102,15 +102,47 @@ def test_holding_registers_drive_the_model(model: DeviceModel, client: ModbusTcp
     assert model.platform_state().direction == "rev"
     assert not client.write_register(0, 1, device_id=1).isError()
     assert model.platform_state().running
-    assert client.read_holding_registers(0, count=5, device_id=1).registers == [1, 1, *float_registers(12.5), 0]
+    assert client.read_holding_registers(0, count=9, device_id=1).registers == [
+        1,
+        1,
+        *float_registers(12.5),
+        0,
+        *float_registers(0.0),
+        *float_registers(0.0),
+    ]
     assert not client.write_register(0, 0, device_id=1).isError()
     assert not model.platform_state().running
-    # refused: RUN 2, negative or NaN speed, a register past SAMPLE_STEP
+    assert not client.write_registers(7, float_registers(90.0), device_id=1).isError()
+    assert model.platform_state().target_travel_deg == 90.0
+    # refused: RUN 2, negative or NaN speed, a negative or NaN target, a register past TARGET
     assert client.write_register(0, 2, device_id=1).exception_code == 3
     assert client.write_registers(2, float_registers(-1.0), device_id=1).exception_code == 3
     assert client.write_registers(2, float_registers(math.nan), device_id=1).exception_code == 3
-    assert client.write_register(7, 0, device_id=1).isError()
+    assert client.write_registers(7, float_registers(-1.0), device_id=1).exception_code == 3
+    assert client.write_registers(7, float_registers(math.nan), device_id=1).exception_code == 3
+    assert client.write_register(9, 0, device_id=1).isError()
     assert model.platform_state().speed_dps == 12.5
+    assert model.platform_state().target_travel_deg == 90.0
+
+
+def test_the_drive_stops_by_itself_at_its_target(model: DeviceModel, client: ModbusTcpClient) -> None:
+    """However late the next request comes, the platform has stopped at exactly TARGET degrees of
+    TRAVEL, either way, and RUN reads 0."""
+    model.set_angle_deg(10.0)
+    client.write_registers(2, float_registers(30.0), device_id=1)
+    client.write_registers(7, float_registers(400.0), device_id=1)
+    for direction, travel_deg, angle_deg in ((0, 400.0, 50.0), (1, -400.0, 10.0)):
+        client.write_register(1, direction, device_id=1)
+        client.write_register(0, 1, device_id=1)
+        assert wait_until(lambda: not model.platform_state().running)
+        r = client.read_input_registers(0, count=5, device_id=1).registers
+        assert (registers_float(r[2], r[3]), r[4]) == (travel_deg, 0)
+        assert registers_float(r[0], r[1]) == pytest.approx(angle_deg, abs=FLOAT32_ANGLE_DEG)
+        assert client.read_holding_registers(0, count=1, device_id=1).registers == [0]
+    client.write_registers(7, float_registers(0.0), device_id=1)
+    client.write_register(0, 1, device_id=1)
+    assert wait_until(lambda: model.platform_state().travel_deg < -500.0), "no target: it turns on"
+    client.write_register(0, 0, device_id=1)
 
 
 def test_the_sampling_step_and_count(model: DeviceModel, server: SimModbusServer, client: ModbusTcpClient) -> None:
@@ -138,7 +170,7 @@ def test_input_registers_report_the_model(model: DeviceModel, client: ModbusTcpC
     model.set_running(True)
     assert wait_until(lambda: model.platform_state().events_waiting >= 3)
     model.set_running(False)
-    r = client.read_input_registers(0, count=70, device_id=1).registers
+    r = client.read_input_registers(0, count=72, device_id=1).registers
     state = model.platform_state(n_events=16)
     assert registers_float(r[0], r[1]) == pytest.approx(state.angle_deg, abs=FLOAT32_ANGLE_DEG)
     assert registers_float(r[2], r[3]) == pytest.approx(state.travel_deg, rel=1e-6)
@@ -149,9 +181,17 @@ def test_input_registers_report_the_model(model: DeviceModel, client: ModbusTcpC
         base = 6 + 4 * j
         assert registers_float(r[base], r[base + 1]) == pytest.approx(trip.angle_deg, abs=FLOAT32_ANGLE_DEG)
         assert r[base + 2] == (trip.slope == "up") and r[base + 3] == (trip.direction == "rev")
+    assert r[70] == 0  # SAMPLE_COUNT: the sampling output is off
+    assert r[71] == 1  # EVENT_SEQ: the first trip the FIFO kept
     oldest = state.events
-    assert not client.write_register(4, 2, device_id=1).isError()
+    assert not client.write_register(4, 2, device_id=1).isError()  # taken through event 2
     assert model.platform_state(n_events=16).events == oldest[2:]
+    assert client.read_input_registers(71, count=1, device_id=1).registers == [3]
+    assert not client.write_register(4, 2, device_id=1).isError()  # a repeat drops nothing more
+    assert model.platform_state(n_events=16).events == oldest[2:]
+    ahead = 2 + len(oldest) - 1
+    assert client.write_register(4, ahead, device_id=1).exception_code == 3  # trips not yet recorded
+    assert client.read_holding_registers(4, count=1, device_id=1).registers == [2]
     model.set_running(True)
     status = client.read_input_registers(4, count=1, device_id=1).registers[0]
     assert status == 0b0011  # rotating, at speed

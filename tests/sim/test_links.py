@@ -107,7 +107,7 @@ def test_a_broken_line_mid_series_is_a_clear_error_and_a_stopped_platform(
         platform.run_series(1, 60.0)
     message = str(caught.value)
     assert message.startswith(f"platform on {line.device} at 19200 Bd 8N2 unit 1: ")
-    assert reason in message and message.endswith("after sending 'read input registers 0-69'")
+    assert reason in message and message.endswith("after sending 'read input registers 0-71'")
     assert model.platform_state().running is False, "the platform is stopped after the failure"
 
 
@@ -131,7 +131,7 @@ def test_two_units_share_one_line_at_one_setting(rtu: tuple[DeviceModel, SimModb
 
 
 def test_a_paced_line_takes_the_time_its_characters_take() -> None:
-    """The link benchmark's line: a poll (8 characters out, 145 back) and the two 3.5-character
+    """The link benchmark's line: a poll (8 characters out, 149 back) and the two 3.5-character
     silences of the exchange, at 19200 Bd 8N2, are never quicker than the wire would carry them."""
     with SimModbusServer(DeviceModel(time_scale=None), transport="rtu", control_unit=None, paced=True) as line:
         with open_platform(line) as platform:
@@ -139,4 +139,4 @@ def test_a_paced_line_takes_the_time_its_characters_take() -> None:
             started = time.monotonic()
             platform.status()
             took_s = time.monotonic() - started
-    assert took_s >= (8 + 145) * RTU_LINE.character_s + 2 * RTU_LINE.frame_gap_s
+    assert took_s >= (8 + 149) * RTU_LINE.character_s + 2 * RTU_LINE.frame_gap_s

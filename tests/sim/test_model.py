@@ -265,16 +265,56 @@ def test_fifo_capacity_overflow_and_ack() -> None:
     state = model.platform_state(n_events=3)
     assert state.overflow and state.events_waiting == 5 and model.events_lost() == 3
     assert list(state.events) == model.trip_history()[:3]
+    assert state.first_event_seq == 1
     model.ack_events(2)
     assert model.peek_events(10) == model.trip_history()[2:5]
+    assert model.platform_state().first_event_seq == 3
     model.ack_events(99)
     assert model.platform_state().events_waiting == 0
+    assert model.platform_state().first_event_seq == 6, "the number the next trip kept will get"
     model.set_running(False)
     assert model.platform_state().overflow
     model.set_running(True)  # RUN going to 1 clears the flag
     assert not model.platform_state().overflow
     model.force_fifo_overflow()
     assert model.platform_state().overflow
+
+
+def test_the_drive_stops_at_its_target_travel_however_late_it_is_asked() -> None:
+    """One advance far past the target: the platform stopped at exactly the target, and the
+    comparator tripped only on the way there, as in a series timed exactly by the clock."""
+    exact = DeviceModel(dus_y=RateChannel(zero_v=0.1), dus_delay_s=0.05, comparator_hysteresis_v=0.05)
+    exact.set_attitude_euler(40.0, 2.0, 1.0)
+    expected = run_series(exact, 2, 30.0)
+    model = DeviceModel(dus_y=RateChannel(zero_v=0.1), dus_delay_s=0.05, comparator_hysteresis_v=0.05)
+    model.set_attitude_euler(40.0, 2.0, 1.0)
+    model.set_speed_dps(30.0)
+    model.set_target_travel_deg(720.0)
+    for direction, travel_deg in (("fwd", 720.0), ("rev", -720.0)):
+        model.set_direction(direction)
+        model.set_running(True)
+        model.advance(100.0)  # 3000° worth of time
+        state = model.platform_state()
+        assert not state.running and state.travel_deg == travel_deg
+    assert model.angle_deg() == pytest.approx(0.0, abs=1e-9)
+    trips = model.trip_history()
+    assert [(t.direction, t.slope) for t in trips] == [(t.direction, t.slope) for t in expected]
+    assert [t.angle_deg for t in trips] == pytest.approx([t.angle_deg for t in expected], abs=1e-9)
+
+
+def test_a_target_already_reached_stops_the_platform_where_it_is() -> None:
+    model = DeviceModel()
+    model.set_speed_dps(10.0)
+    model.set_running(True)
+    model.advance(5.0)
+    model.set_target_travel_deg(30.0)
+    assert not model.platform_state().running and model.platform_state().travel_deg == pytest.approx(50.0)
+    model.set_target_travel_deg(0.0)
+    model.set_running(True)
+    model.advance(100.0)
+    assert model.platform_state().running, "0: no target"
+    with pytest.raises(ValueError, match="target travel"):
+        model.set_target_travel_deg(-1.0)
 
 
 def test_platform_fault_stops_the_drive_and_blocks_starting() -> None:

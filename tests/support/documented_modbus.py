@@ -1,7 +1,8 @@
 """A Modbus TCP server written from docs/instruments.md alone, not from this project's simulator.
 
-It holds exactly the registers the document gives the platform drive (unit 1: holding 0–6, input
-0–70, the sampling output's SAMPLE_STEP and SAMPLE_COUNT included) and the SA1 relay module (unit 2: coil 0, with 15 more coils as the module's bank has), plain
+It holds exactly the registers the document gives the platform drive (unit 1: holding 0–8, input
+0–71: the sampling output's SAMPLE_STEP and SAMPLE_COUNT, the drive's TARGET and EVENT_SEQ included) and
+the SA1 relay module (unit 2: coil 0, with 15 more coils as the module's bank has), plain
 pymodbus data with no behaviour, and no identity: no registers 100–115, and Read Device
 Identification refused with ILLEGAL_FUNCTION as a module that does not implement function 43
 answers (``identification="empty"``: answered with no objects; ``"standard"``: with vendor,
@@ -33,15 +34,16 @@ def float_registers(value: float) -> list[int]:
 
 
 def documented_devices() -> list[SimDevice]:
-    """The drive stopped at ε = 123.5° with no trips waiting, and the relay module de-energised."""
-    inputs = [*float_registers(ANGLE_DEG), 0, 0, 0, 0] + [0] * 64 + [0]
+    """The drive stopped at ε = 123.5° with no trips waiting (the next to be number 1), and the relay
+    module de-energised."""
+    inputs = [*float_registers(ANGLE_DEG), 0, 0, 0, 0] + [0] * 64 + [0, 1]
     return [
         SimDevice(
             id=1,
             simdata=(
                 [SimData(0, values=False, datatype=DataType.BITS)],
                 [SimData(0, values=False, datatype=DataType.BITS)],
-                [SimData(0, count=7, values=0, datatype=DataType.REGISTERS)],
+                [SimData(0, count=9, values=0, datatype=DataType.REGISTERS)],
                 [SimData(0, values=inputs, datatype=DataType.REGISTERS, readonly=True)],
             ),
         ),
