@@ -14,6 +14,11 @@ unit's address) or by none.
 
 ``frame_gaps_s`` keeps, for each request that followed a reply, the silence between the last byte
 of that reply written here and the first byte of the request: what the master left on the wire.
+Both ends are taken so that scheduling can only lengthen it, never shorten it: the reply's end is
+the moment before it is written (the master cannot have read it earlier), the request's start the
+moment it is read (it cannot have come later). A reply's end stamped after the write returned
+would be late by however long this thread then waited for the interpreter — on a loaded machine,
+longer than the master's 3.5 characters — and the gap measured too short.
 
 ``paced``: the line runs at its baud rate, as a real one does (for the link benchmark): a request
 takes its characters' time to arrive, the unit answers once the 3.5-character silence has ended the
@@ -163,9 +168,10 @@ class PtyRtuLine:
                 await asyncio.sleep(delay_s)
             if not self._open:
                 return
+        written_s = time.monotonic()
         try:
             os.write(self._master, frame)
         except OSError:
             return
         self.transmitted += frame
-        self._reply_end_s = time.monotonic()
+        self._reply_end_s = written_s
