@@ -405,7 +405,9 @@ def test_series_refuses_a_bad_speed_and_a_missing_platform(bench: Bench, capsys:
 
 
 def test_ctrl_c_stops_the_platform(bench: Bench) -> None:
-    """Through a real `npo` process: SIGINT while the platform turns."""
+    """Through a real `npo` process: SIGINT while the platform turns. The process starts with SIGINT
+    at its default, as from a terminal: a test suite run in the background (CI, `make test &`)
+    ignores SIGINT, its children inherit that, and Python then installs no KeyboardInterrupt."""
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     process = subprocess.Popen(
         [str(NPO), "series", "--station", bench.station(), "--turns", "1000", "--speed", "30"],
@@ -413,6 +415,7 @@ def test_ctrl_c_stops_the_platform(bench: Bench) -> None:
         stderr=subprocess.PIPE,
         text=True,
         env=env,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     try:
         deadline = time.monotonic() + 10
