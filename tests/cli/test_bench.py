@@ -377,17 +377,18 @@ def test_series_sampled_on_triggers_that_never_come_keeps_the_comparator(
 
 
 def test_series_on_a_drive_that_faults_midway(bench: Bench, capsys: pytest.CaptureFixture[str]) -> None:
-    def fault_once_turning() -> None:
-        deadline = time.monotonic() + 5
-        while not bench.model.platform_state().running and time.monotonic() < deadline:
+    def fault_once_a_trip_is_taken() -> None:
+        """The fault comes once the driver has taken a trip (acknowledged it: the FIFO's first number
+        moved on), not after a fixed sleep, which a loaded machine may stretch past the series."""
+        deadline = time.monotonic() + 10
+        while bench.model.platform_state().first_event_seq == 1 and time.monotonic() < deadline:
             time.sleep(0.005)
-        time.sleep(0.1)  # 10 s of simulated time: 300°, past a trip or two
         bench.model.set_platform_fault(True)
 
-    saboteur = threading.Thread(target=fault_once_turning)
+    saboteur = threading.Thread(target=fault_once_a_trip_is_taken)
     saboteur.start()
     try:
-        status, out, err = run(capsys, "series", "--station", bench.station(), "--turns", "3", "--speed", "30")
+        status, out, err = run(capsys, "series", "--station", bench.station(), "--turns", "30", "--speed", "30")
     finally:
         saboteur.join()
     assert status == 1 and out == ""

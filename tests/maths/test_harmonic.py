@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import math
-import time
+import sys
+from collections.abc import Callable
+from types import FrameType
 
 import numpy as np
 import pytest
@@ -262,12 +264,24 @@ def test_half_turn_samples_reach_the_general_bound() -> None:
     assert float(np.mean(reported)) == pytest.approx(bound, rel=0.05)
 
 
-def test_a_hundred_thousand_samples_fit_quickly() -> None:
-    # a guard against an accidental Python loop, not the benchmark: the fit takes ~10 ms
+def test_a_hundred_thousand_samples_fit_without_a_python_loop_over_them() -> None:
+    """A guard against an accidental Python loop, counted in Python lines executed rather than timed
+    (a loaded machine stretches any time; the fit's speed is the benchmark's): a loop over the
+    100 000 samples would run at least one line each."""
     rng = np.random.default_rng(5)
     direction, angle, volts = _series(150.0, 2.0, 50_000, 50_000, turns=10.0)
     volts = volts + rng.normal(0.0, 0.01, volts.size)
-    began = time.perf_counter()
-    result = harmonic_fit_arrays(direction == "fwd", angle, volts)
-    assert time.perf_counter() - began < 0.5
+    lines = 0
+
+    def count_lines(frame: FrameType, event: str, arg: object) -> Callable[..., object]:
+        nonlocal lines
+        lines += event == "line"
+        return count_lines
+
+    sys.settrace(count_lines)
+    try:
+        result = harmonic_fit_arrays(direction == "fwd", angle, volts)
+    finally:
+        sys.settrace(None)
+    assert 0 < lines < 10_000
     assert _error(result.eps_n_deg, 150.0) < 0.01
