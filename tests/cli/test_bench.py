@@ -58,9 +58,11 @@ class Bench:
         self.modbus.stop()
 
     def station(self, **replace: str) -> str:
+        """Timeouts long enough for a loaded machine where the instrument answers (they cost nothing
+        then); the tests of a silent instrument give their own, short ones."""
         parts = {
-            "voltmeter_x": f"{{driver: scpi_dmm, port: {self.vx.url}, timeout_s: 0.5, serial: VX-1}}",
-            "voltmeter_y": f"{{driver: scpi_dmm, port: {self.vy.url}, timeout_s: 0.5}}",
+            "voltmeter_x": f"{{driver: scpi_dmm, port: {self.vx.url}, timeout_s: 2, serial: VX-1}}",
+            "voltmeter_y": f"{{driver: scpi_dmm, port: {self.vy.url}, timeout_s: 2}}",
             "sa1": f"{{driver: modbus_relay, host: 127.0.0.1, port: {self.modbus.port}, unit: 2, timeout_s: 0.3}}",
             "platform": f"{{driver: modbus_platform, host: 127.0.0.1, port: {self.modbus.port}, unit: 1, "
             f"timeout_s: 0.3, poll_interval_s: 0.02, settle_s: 0.05, stall_timeout_s: 2}}",
@@ -227,7 +229,7 @@ def test_measure_a_voltmeter_that_does_not_answer(
 
 def test_measure_a_voltmeter_that_stops_answering_mid_read(bench: Bench, capsys: pytest.CaptureFixture[str]) -> None:
     # configured and identified, then the reply to READ? is lost
-    station = bench.station(voltmeter_x=f"{{driver: scpi_dmm, port: {bench.vx.url}, timeout_s: 0.2}}")
+    station = bench.station(voltmeter_x=f"{{driver: scpi_dmm, port: {bench.vx.url}, timeout_s: 1}}")
     original = bench.vx.instrument.handle
 
     def drop_reads(line: str) -> str | None:
@@ -239,7 +241,7 @@ def test_measure_a_voltmeter_that_stops_answering_mid_read(bench: Bench, capsys:
     status, _, err = run(capsys, "measure", "voltmeter_x", "--station", station)
     assert status == 1
     # the silence allowed is the timeout plus the integration time of 10 samples at 1 NPLC
-    assert one_line_error(err) == f"npo: voltmeter_x on {bench.vx.url}: no reply within 0.4 s after sending 'READ?'"
+    assert one_line_error(err) == f"npo: voltmeter_x on {bench.vx.url}: no reply within 1.2 s after sending 'READ?'"
 
 
 @pytest.mark.parametrize(

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import re
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
@@ -54,14 +54,28 @@ def start_form(csrf: str, **values: str) -> dict[str, str]:
     }
 
 
-def wait_question(client: TestClient, run_id: int, key: str) -> int:
-    for _ in range(200):
-        html = client.get(f"/runs/{run_id}").text
-        found = re.search(r'data-question="(\d+)" data-kind="\w+" data-key="([^"]*)"', html)
-        if found and found.group(2) == key:
-            return int(found.group(1))
+WAIT_S = 30.0
+"""How long a page may take to show what the run behind it does: a deadline by the clock, generous
+for a loaded machine, not a count of polls whose own time grows with the load."""
+
+
+def wait_page(client: TestClient, url: str, shows: Callable[[str], object]) -> str:
+    """Fetch ``url`` until ``shows`` is true of the page; the page."""
+    deadline = time.monotonic() + WAIT_S
+    while not shows(page := client.get(url).text):
+        assert time.monotonic() < deadline, f"{url} never showed what was awaited:\n{page}"
         time.sleep(0.02)
-    raise AssertionError(f"no question {key!r}")
+    return page
+
+
+def wait_question(client: TestClient, run_id: int, key: str) -> int:
+    def question(html: str) -> re.Match[str] | None:
+        found = re.search(r'data-question="(\d+)" data-kind="\w+" data-key="([^"]*)"', html)
+        return found if found and found.group(2) == key else None
+
+    found = question(wait_page(client, f"/runs/{run_id}", question))
+    assert found is not None
+    return int(found.group(1))
 
 
 def test_which_addresses_need_sign_in() -> None:
@@ -119,11 +133,7 @@ def test_start_answer_and_one_run_per_station(loopback: TestClient) -> None:
         "/runs/1/answer",
         data={"csrf_token": csrf, "question_id": str(qid), "kind": "angle", "deg": "10", "min": "30", "sec": "36"},
     )
-    for _ in range(200):
-        page = loopback.get("/runs/1").text
-        if 'id="run-status"' in page:
-            break
-        time.sleep(0.02)
+    page = wait_page(loopback, "/runs/1", lambda html: 'id="run-status"' in html)
     assert 'data-status="passed"' in page
     with Store(loopback.app.state.console.db_path) as store:
         angle = [m for m in store.show_run(1)["measurements"] if m["name"] == "angle"]
@@ -146,10 +156,7 @@ def test_the_event_stream_carries_the_panels(loopback: TestClient) -> None:
                 break
     assert "status" in events and "question" in events
     loopback.post("/runs/1/abort", data={"csrf_token": csrf})
-    for _ in range(200):
-        if 'data-status="aborted"' in loopback.get("/runs/1").text:
-            break
-        time.sleep(0.02)
+    wait_page(loopback, "/runs/1", lambda html: 'data-status="aborted"' in html)
     with loopback.stream("GET", "/runs/1/events") as stream:
         body = stream.read().decode()
     assert "event: finished" in body, "a finished run's stream tells the page to reload"
