@@ -90,7 +90,7 @@ DRIVERS: dict[str, DriverSpec] = {
     "modbus_platform": DriverSpec(
         "drivers.modbus_platform",
         "ModbusPlatform",
-        {**_MODBUS, "poll_interval_s": float, "stall_timeout_s": float, "settle_s": float},
+        {**_MODBUS, "poll_interval_s": float, "stall_timeout_s": float, "settle_s": float, "overrun_deg": float},
         connection="modbus",
     ),
     "manual_gyrocompass": DriverSpec(

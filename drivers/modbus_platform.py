@@ -8,7 +8,12 @@ Why it is built this way:
   not exact, and the simulator may run faster than real time. The drive itself stops there (TARGET):
   a stop decided by the driver's polling would come a poll and a reply late, more on a slow line or
   after a retry, and the platform would turn past its turns and trip the comparator again (in the
-  simulator at 1000×, a millisecond of scheduling is a second of turning).
+  simulator at 1000×, a millisecond of scheduling is a second of turning). The target is the n
+  turns and ``overrun_deg`` more: the comparator sees the ДУС signal late by its delay τ, so a
+  crossing in the last τ·speed degrees of a direction would trip only after the drive had stopped,
+  at the standstill angle, which is no reading; stopping exactly at n turns would then lose one trip
+  in one direction whenever a crossing lies that close to where the series started, and a one-turn
+  series its only pair.
 * The drive's FIFO holds only 64 trips; each poll reads the whole status and up to 16 events in one
   request, then acknowledges what it read by the sequence number of the newest event taken
   (EVENT_ACK: "everything up to s is taken"). Reads and acknowledgements are both idempotent, so
@@ -80,6 +85,8 @@ class ModbusPlatform:
     ``poll_interval_s``: the longest pause between polls while rotating (shorter near the target).
     ``stall_timeout_s``: how long TRAVEL may stand still while RUN=1, or the drive take to stop.
     ``settle_s``: after the final stop, how long to wait for trips of the lagging ДУС signal.
+    ``overrun_deg``: how far past its n turns each direction goes (module doc): at least the ДУС's
+    lag as platform travel, delay × speed (0.2 s at 6 °/s: 1.2°; the stage 2 experiments add more).
     Made safe (`drivers.protocols.SafeState`) by stopping, before anything else.
     """
 
@@ -99,12 +106,16 @@ class ModbusPlatform:
         poll_interval_s: float = 0.05,
         stall_timeout_s: float = 10.0,
         settle_s: float = 0.2,
+        overrun_deg: float = 10.0,
         on_event: Callable[[ComparatorEvent], None] | None = None,
     ) -> None:
+        if not (math.isfinite(overrun_deg) and overrun_deg >= 0):
+            raise ValueError(f"{name}: overrun_deg is a number of degrees ≥ 0, not {overrun_deg!r}")
         self.name = name
         self.poll_interval_s = poll_interval_s
         self.stall_timeout_s = stall_timeout_s
         self.settle_s = settle_s
+        self.overrun_deg = overrun_deg
         self.on_event = on_event
         self._link = ModbusLink(
             name,
@@ -158,7 +169,8 @@ class ModbusPlatform:
         on_event: Callable[[ComparatorEvent], None] | None = None,
         sampling: SamplingLegs | None = None,
     ) -> list[ComparatorEvent]:
-        """``turns`` turns forward then as many back at ``speed_dps``; the events in time order.
+        """``turns`` turns forward then as many back at ``speed_dps`` (each ``overrun_deg`` more);
+        the events in time order.
 
         ``on_event`` (default: the constructor's) is called with each event as it is read. The
         progress reports give ``travel_deg`` along the current direction (0 → ``target_deg``).
@@ -170,8 +182,8 @@ class ModbusPlatform:
             raise ValueError(f"speed must be a positive number of °/s, not {speed_dps!r}")
         if sampling is not None and not (math.isfinite(sampling.step_deg) and sampling.step_deg > 0):
             raise ValueError(f"the sampling step must be a positive number of degrees, not {sampling.step_deg!r}")
-        target = float_to_registers(360.0 * turns)
-        series = _Series(registers_to_float(*target), progress, on_event or self.on_event)
+        target = float_to_registers(360.0 * turns + self.overrun_deg)
+        series = _Series(registers_to_float(*target), 360.0 * turns, progress, on_event or self.on_event)
         try:
             self.stop()
             self._discard_stale_events()
@@ -213,7 +225,7 @@ class ModbusPlatform:
     def _sampled_turn(self, series: _Series, direction: Direction, sampling: SamplingLegs, step_deg: float) -> None:
         """One direction with the sampling output on: the sampler armed before, the pulses' angles after."""
         start_deg = self.angle_deg()
-        sampling.leg_starting(direction, series.target_deg)
+        sampling.leg_starting(direction, series.turns_deg)
         self._turn(series, direction)
         count = self._link.read_input_registers(SAMPLE_COUNT, 1)[0]
         travel_deg = series.stop_travel_deg
@@ -435,10 +447,14 @@ class _Series:
     def __init__(
         self,
         target_deg: float,
+        turns_deg: float,
         progress: Callable[[SeriesProgress], None] | None,
         on_event: Callable[[ComparatorEvent], None] | None,
     ) -> None:
         self.target_deg = target_deg
+        """Where each direction stops (TARGET): the turns and the overrun."""
+        self.turns_deg = turns_deg
+        """The n turns alone: what a sampled direction reads (the overrun's pulses come after)."""
         self.progress, self.on_event = progress, on_event
         self.events: list[ComparatorEvent] = []
         self.standstills: list[tuple[Direction, float]] = []

@@ -76,6 +76,7 @@ DIRECTION_FWD, DIRECTION_REV = frame("01 06 00 01 00 00 D8 0A"), frame("01 06 00
 ACK_1 = frame("01 06 00 04 00 01 09 CB")  # taken through event number 1
 SPEED_6 = (frame("01 10 00 02 00 02 04 40 C0 00 00 67 8A"), frame("01 10 00 02 00 02 E0 08"))
 TARGET_1 = (frame("01 10 00 07 00 02 04 3F 80 00 00 BF B5"), frame("01 10 00 07 00 02 F0 09"))
+TARGET_1_5 = (frame("01 10 00 07 00 02 04 3F C0 00 00 BE 61"), frame("01 10 00 07 00 02 F0 09"))
 POLL = frame("01 04 00 00 00 48 F0 3C")
 
 
@@ -176,9 +177,9 @@ def test_a_relay_that_does_not_follow_is_an_error() -> None:
 
 
 def test_a_series_frame_by_frame() -> None:
-    """One series of 1/360 turn (1°) each way at 6 °/s, on a drive that gets there at once and
-    stops itself at TARGET: every request the driver makes, in order, and the one trip it reports
-    acknowledged by its number."""
+    """One series of 1/360 turn (1°) each way at 6 °/s, no overrun, on a drive that gets there at
+    once and stops itself at TARGET: every request the driver makes, in order, and the one trip it
+    reports acknowledged by its number."""
     script = [
         (RUN_0, RUN_0),
         (POLL, poll_reply(10.0, 0.0, 0, first_seq=1)),  # nothing stale in the FIFO
@@ -198,7 +199,7 @@ def test_a_series_frame_by_frame() -> None:
         (POLL, poll_reply(10.0, -1.0, 0, first_seq=2)),  # after settle_s: no late trips
     ]
     with ScriptedPeer(script) as peer:
-        with ModbusPlatform(port=str(peer.address), settle_s=0.0, **LINE) as platform:
+        with ModbusPlatform(port=str(peer.address), settle_s=0.0, overrun_deg=0.0, **LINE) as platform:
             events = platform.run_series(1 / 360, 6.0)
         peer.check()
     assert events == [ComparatorEvent("fwd", "up", 10.5)]
@@ -229,7 +230,7 @@ def test_a_lost_acknowledgement_is_repeated_and_a_trip_shown_again_is_taken_once
         (POLL, poll_reply(10.0, -1.0, 0, first_seq=2)),
     ]
     with ScriptedPeer(script) as peer:
-        with ModbusPlatform(port=str(peer.address), settle_s=0.0, **LINE) as platform:
+        with ModbusPlatform(port=str(peer.address), settle_s=0.0, overrun_deg=0.0, **LINE) as platform:
             events = platform.run_series(1 / 360, 6.0)
         peer.check()
     assert events == [ComparatorEvent("fwd", "up", 10.5)]
@@ -300,41 +301,44 @@ class Recorder:
 
 
 def test_a_sampled_series_frame_by_frame() -> None:
-    """A 1° series each way from 10° with a 0.5° step: the step written, the start angle read before
-    each direction, SAMPLE_COUNT read after each stop, the pulses' angles handed over, the output off."""
+    """A 1° series each way from 10° with a 0.5° step and 0.5° of overrun: the step written after
+    TARGET (1.5°), the start angle read before each direction, the voltmeter armed for the 1° alone
+    (the overrun's pulse comes after those), SAMPLE_COUNT read after each stop, the pulses' angles
+    handed over, the output off."""
     script = [
         (RUN_0, RUN_0),
         (POLL, poll_reply(10.0, 0.0, 0, first_seq=1)),
         SPEED_6,
-        TARGET_1,
+        TARGET_1_5,
         write_step(0.5),
         (READ_ANGLE, with_crc(bytes.fromhex("01 04 04") + struct.pack(">f", 10.0))),
         (DIRECTION_FWD, DIRECTION_FWD),
         (RUN_1, RUN_1),
         (POLL, poll_reply(11.0, 1.0, 0b11, first_seq=1, sample_count=2)),
+        (POLL, poll_reply(11.5, 1.5, 0, first_seq=1, sample_count=3)),  # stopped itself at TARGET
         (RUN_0, RUN_0),
-        (POLL, poll_reply(11.0, 1.0, 0, first_seq=1, sample_count=2)),
-        (READ_SAMPLE_COUNT, sample_count_reply(2)),
-        (READ_ANGLE, with_crc(bytes.fromhex("01 04 04") + struct.pack(">f", 11.0))),
+        (POLL, poll_reply(11.5, 1.5, 0, first_seq=1, sample_count=3)),
+        (READ_SAMPLE_COUNT, sample_count_reply(3)),
+        (READ_ANGLE, with_crc(bytes.fromhex("01 04 04") + struct.pack(">f", 11.5))),
         (DIRECTION_REV, DIRECTION_REV),
         (RUN_1, RUN_1),
-        (POLL, poll_reply(10.0, -1.0, 0b11, first_seq=1, sample_count=2)),
+        (POLL, poll_reply(10.0, -1.5, 0, first_seq=1, sample_count=3)),
         (RUN_0, RUN_0),
-        (POLL, poll_reply(10.0, -1.0, 0, first_seq=1, sample_count=2)),
-        (READ_SAMPLE_COUNT, sample_count_reply(2)),
-        (POLL, poll_reply(10.0, -1.0, 0, first_seq=1, sample_count=2)),
+        (POLL, poll_reply(10.0, -1.5, 0, first_seq=1, sample_count=3)),
+        (READ_SAMPLE_COUNT, sample_count_reply(3)),
+        (POLL, poll_reply(10.0, -1.5, 0, first_seq=1, sample_count=3)),
         write_step(0.0),
     ]
     recorder = Recorder()
     with ScriptedPeer(script) as peer:
-        with ModbusPlatform(port=str(peer.address), settle_s=0.0, **LINE) as platform:
+        with ModbusPlatform(port=str(peer.address), settle_s=0.0, overrun_deg=0.5, **LINE) as platform:
             platform.run_series(1 / 360, 6.0, sampling=recorder)
         peer.check()
     assert recorder.calls == [
         ("starting", "fwd", pytest.approx(1.0)),
-        ("stopped", "fwd", [10.5, 11.0]),
+        ("stopped", "fwd", [10.5, 11.0, 11.5]),
         ("starting", "rev", pytest.approx(1.0)),
-        ("stopped", "rev", [10.5, 10.0]),
+        ("stopped", "rev", [11.0, 10.5, 10.0]),
     ]
 
 
@@ -350,7 +354,7 @@ def test_a_drive_without_the_sampling_output_is_named() -> None:
     ]
     with ScriptedPeer(script) as peer:
         with (
-            ModbusPlatform(port=str(peer.address), settle_s=0.0, **LINE) as platform,
+            ModbusPlatform(port=str(peer.address), settle_s=0.0, overrun_deg=0.0, **LINE) as platform,
             pytest.raises(DriverError, match=r"exception reply 2 \(ILLEGAL_ADDRESS\) after sending 'write SAMPLE_STEP"),
         ):
             platform.run_series(1 / 360, 6.0, sampling=Recorder())

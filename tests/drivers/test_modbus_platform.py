@@ -236,12 +236,30 @@ def test_noise_free_series_recovers_eps_n(
     assert [(e.direction, e.slope) for e in events] == [(t.direction, t.slope) for t in truth]
     assert [e.angle_deg for e in events] == pytest.approx([t.angle_deg for t in truth], abs=FLOAT32_ANGLE_DEG)
     state = model.platform_state()
-    assert not state.running and state.travel_deg <= -3 * 360.0
+    assert not state.running and state.travel_deg == -(3 * 360.0 + platform.overrun_deg)
     # progress: both directions, travel toward the target, remaining time estimated from the motion
     assert {p.direction for p in progress} == {"fwd", "rev"}
-    assert progress[-1].travel_deg >= 3 * 360.0 and progress[-1].target_deg == 3 * 360.0
+    assert progress[-1].travel_deg == progress[-1].target_deg == 3 * 360.0 + platform.overrun_deg
     assert any(p.remaining_s is not None and p.remaining_s > 0 for p in progress)
     assert progress[-1].remaining_s == 0.0
+
+
+def test_no_trip_is_lost_to_the_lag_at_the_end_of_the_turns(
+    model: DeviceModel, server: SimModbusServer, platform: ModbusPlatform
+) -> None:
+    """A crossing just before the start angle trips the comparator, going forward, τ·speed after
+    the platform has made its turn: stopped exactly there, it trips at the standstill angle (no
+    reading) and the forward direction is left one trip short; overrun_deg more of turning keeps it."""
+    lag_deg = model.dus_delay_s * 30.0
+    first = platform.run_series(1, 30.0)
+    crossing_deg = next(e.angle_deg for e in first if e.direction == "fwd") - lag_deg
+    for overrun_deg, forward_trips in ((0.0, 1), (platform.overrun_deg, 2)):
+        model.set_angle_deg(crossing_deg + lag_deg / 2)
+        with ModbusPlatform(host="127.0.0.1", port=server.port, timeout_s=TIMEOUT_S, overrun_deg=overrun_deg) as p:
+            events = p.run_series(1, 30.0)
+        assert sum(e.direction == "fwd" for e in events) == forward_trips, (overrun_deg, events)
+    with pytest.raises(ValueError, match="overrun_deg"):
+        ModbusPlatform(host="127.0.0.1", port=server.port, overrun_deg=-1.0)
 
 
 def test_noisy_series_recovers_eps_n_within_its_noise(server: SimModbusServer) -> None:
