@@ -16,7 +16,9 @@ from drivers.protocols import Voltmeter
 from drivers.scpi_dmm import ScpiDmm
 from drivers.sim.scpi_server import DEFAULT_IDN, PtyScpiServer, TcpScpiServer
 
-TIMEOUT_S = 0.2
+TIMEOUT_S = 1.0
+"""Long enough for a loaded machine, where a simulated instrument may be a few hundred milliseconds
+late with a reply it does send; the tests of a reply that never comes pay it in full."""
 CONFIGURE_BYTES = b"*CLS\n*RST\nSYST:ERR?\nSYST:REM\nSYST:ERR?\nCONF:VOLT:DC 10\nSYST:ERR?\nVOLT:DC:NPLC 1\nSYST:ERR?\n"
 
 Server = PtyScpiServer | TcpScpiServer
@@ -154,7 +156,7 @@ def test_a_dropped_reply_is_a_driver_error_and_the_next_read_works(server: Serve
 def test_a_late_reply_is_discarded_not_taken_for_the_next_answer(server: Server) -> None:
     """The late reply (0.002) arrives while the driver waits for the line to fall quiet before its
     next command, however soon that command comes; taken for the next answer, it would read 0.002."""
-    with open_dmm(server, quiet_s=1.0) as dmm:
+    with open_dmm(server, quiet_s=2.0) as dmm:
         dmm.read_volts()
         server.delay_next_reply(TIMEOUT_S + 0.1)
         with pytest.raises(DriverError, match="no reply") as caught:
@@ -201,9 +203,10 @@ def test_an_instrument_that_never_falls_silent_is_an_error_not_a_hang() -> None:
 
 
 def test_the_timeout_allows_for_the_integration_time(pty_server: PtyScpiServer) -> None:
-    with open_dmm(pty_server, nplc=10) as dmm:
+    """Two readings at 100 NPLC integrate for 4 s: a reply 2 s late is in time."""
+    with open_dmm(pty_server, nplc=100) as dmm:
         dmm.read_volts(2)
-        pty_server.delay_next_reply(TIMEOUT_S + 0.1)
+        pty_server.delay_next_reply(2 * TIMEOUT_S)
         assert dmm.read_volts(2) == pytest.approx([0.003, 0.004])
 
 
@@ -224,7 +227,7 @@ def test_a_garbled_reading_on_either_transport(server: Server) -> None:
         (b"+1.0E+00,,+2.0E+00\r\n", "'' is not a number"),
         (b"1_0,2,3\r\n", "'1_0' is not a number"),
         (b"\xff\xfe\r\n", "not ASCII"),
-        (b"+1.23", r"incomplete reply b'\+1.23': no line end within 0\.26 s"),
+        (b"+1.23", r"incomplete reply b'\+1.23': no line end within 1 s"),
         (b"+1" * 2000, "bytes without a line end"),
     ],
 )

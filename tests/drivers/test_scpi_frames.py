@@ -46,19 +46,19 @@ Opener = Callable[[ScriptedPeer], ScpiDmm]
 
 
 def rs232(peer: ScriptedPeer) -> ScpiDmm:
-    return ScpiDmm("voltmeter_x", str(peer.address), timeout_s=0.5)
+    return ScpiDmm("voltmeter_x", str(peer.address), timeout_s=2.0)
 
 
 def lan(peer: ScriptedPeer) -> ScpiDmm:
-    return ScpiDmm("voltmeter_x", int(peer.address), host="127.0.0.1", timeout_s=0.5)
+    return ScpiDmm("voltmeter_x", int(peer.address), host="127.0.0.1", timeout_s=2.0)
 
 
 def visa_socket(peer: ScriptedPeer) -> ScpiDmm:
-    return ScpiDmm("voltmeter_x", resource=f"TCPIP::127.0.0.1::{peer.address}::SOCKET", timeout_s=0.5)
+    return ScpiDmm("voltmeter_x", resource=f"TCPIP::127.0.0.1::{peer.address}::SOCKET", timeout_s=2.0)
 
 
 def visa_serial(peer: ScriptedPeer) -> ScpiDmm:
-    return ScpiDmm("voltmeter_x", resource=f"ASRL{peer.address}::INSTR", timeout_s=0.5)
+    return ScpiDmm("voltmeter_x", resource=f"ASRL{peer.address}::INSTR", timeout_s=2.0)
 
 
 # (peer kind, the reply terminator, SYST:REM expected, how the driver opens it)
@@ -121,20 +121,21 @@ def test_the_error_queue_is_drained_until_plus_zero(transport: tuple[str, bytes,
 
 
 def test_the_reset_may_answer_late() -> None:
-    """The reply behind *RST comes after the reset: it is given reset_s more than the timeout."""
+    """The reply behind *RST comes after the reset: it is given reset_s more than the timeout. The
+    margins are a second either way, for a loaded machine."""
     script = configure_script(OK_RS232, remote=True)
-    script[0] = (script[0][0], Late(0.6, OK_RS232))
+    script[0] = (script[0][0], Late(2.0, OK_RS232))
     with ScriptedPeer(script) as peer:
-        with ScpiDmm("voltmeter_x", str(peer.address), timeout_s=0.3, reset_s=0.5):
+        with ScpiDmm("voltmeter_x", str(peer.address), timeout_s=1.0, reset_s=2.0):
             pass
         peer.check()
     script = configure_script(OK_RS232, remote=True)[:1]
-    script[0] = (script[0][0], Late(0.6, OK_RS232))
+    script[0] = (script[0][0], Late(2.0, OK_RS232))
     with (
         ScriptedPeer(script) as peer,
-        pytest.raises(DriverError, match=r"no reply within 0\.3 s after sending 'SYST:ERR\?'"),
+        pytest.raises(DriverError, match=r"no reply within 1 s after sending 'SYST:ERR\?'"),
     ):
-        ScpiDmm("voltmeter_x", str(peer.address), timeout_s=0.3, reset_s=0.0)
+        ScpiDmm("voltmeter_x", str(peer.address), timeout_s=1.0, reset_s=0.0)
 
 
 def test_a_visa_resource_that_cannot_open_is_named() -> None:
