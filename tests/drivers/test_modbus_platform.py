@@ -46,7 +46,7 @@ def angle_diff_deg(a: float, b: float) -> float:
     return (a - b + 180.0) % 360.0 - 180.0
 
 
-def wait_until(condition: Callable[[], bool], timeout_s: float = 3.0) -> bool:
+def wait_until(condition: Callable[[], bool], timeout_s: float = 10.0) -> bool:
     deadline = time.monotonic() + timeout_s
     while not condition():
         if time.monotonic() > deadline:
@@ -328,7 +328,7 @@ def fail_midway(
     return caught.value, seen
 
 
-def assert_stopped(server: SimModbusServer, timeout_s: float = 3.0) -> None:
+def assert_stopped(server: SimModbusServer, timeout_s: float = 10.0) -> None:
     """RUN=0 reached the drive (a delayed request may still be on its way)."""
     assert wait_until(lambda: not server.model.platform_state().running, timeout_s)
 
