@@ -134,7 +134,7 @@ def test_start_answer_and_one_run_per_station(loopback: TestClient) -> None:
         data={"csrf_token": csrf, "question_id": str(qid), "kind": "angle", "deg": "10", "min": "30", "sec": "36"},
     )
     page = wait_page(loopback, "/runs/1", lambda html: 'id="run-status"' in html)
-    assert 'data-status="passed"' in page
+    assert 'data-status="passed"' in page, re.findall(r'data-status="[^"]*"|class="chip[^<]*<', page)
     with Store(loopback.app.state.console.db_path) as store:
         angle = [m for m in store.show_run(1)["measurements"] if m["name"] == "angle"]
     assert angle[0]["value"] == pytest.approx(10.51)

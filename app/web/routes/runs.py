@@ -31,11 +31,13 @@ router = APIRouter()
 @router.get("/runs/{run_id}")
 def run_page(request: Request, run_id: int) -> Response:
     console = console_of(request)
+    # the live state before the record: a run that finishes in between then shows its final status
+    # from the record (written before the live state says finished), never a final card "running"
+    snap = console.live_of(run_id)
     try:
         info = console.run_info(run_id)
     except NpoError as error:
         raise HTTPException(404, str(error)) from None
-    snap = console.live_of(run_id)
     active = console.manager.active
     parent_live = active is not None and info["parent_run_id"] == active.run_id
     return console.page(
