@@ -56,6 +56,8 @@ class DriverSpec:
     """Station-file key → constructor argument, where the two differ."""
     operator: bool = False
     """The driver talks to the operator (a manual instrument)."""
+    choices: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+    """Text options that take one of a few words."""
     connection: str = ""
     """How the connection options combine: ``modbus`` (TCP ``host``/``port`` or RTU serial
     ``port``), ``scpi`` (the same, or a VISA ``resource``), or nothing to check."""
@@ -94,7 +96,11 @@ DRIVERS: dict[str, DriverSpec] = {
         connection="modbus",
     ),
     "manual_gyrocompass": DriverSpec(
-        "drivers.manual", "ManualGyrocompass", {"mirror_offset_deg": float, "accuracy_arcsec": float}, operator=True
+        "drivers.manual",
+        "ManualGyrocompass",
+        {"mirror_offset_deg": float, "accuracy_arcsec": float, "accuracy_distribution": str},
+        choices={"accuracy_distribution": ("normal", "rectangular")},
+        operator=True,
     ),
     "manual_stand": DriverSpec(
         "drivers.manual",
@@ -337,6 +343,9 @@ def _instrument(name: str, node: yaml.Node, reader: f.Reader) -> InstrumentConfi
             )
             continue
         options[key] = _option(value_node, spec.options[key], reader, f"{name}.{key}")
+        allowed = spec.choices.get(key)
+        if allowed is not None and isinstance(options[key], str) and options[key] not in allowed:
+            reader.bad(value_node, f"{name}.{key} is {' or '.join(allowed)}, not {options[key]!r}")
     if spec.connection:
         _check_connection(name, driver, spec, node, raw, reader)
     due = None

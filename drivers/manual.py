@@ -24,6 +24,8 @@ from drivers.vocabulary import POINTINGS, RESISTORS, SENSORS, SPINDLES, Pointing
 PSI_RANGE_DEG = (0.0, 360.0)
 THETA_RANGE_DEG = (-40.0, 40.0)
 PHI_RANGE_DEG = (-50.0, 50.0)
+ACCURACY_DISTRIBUTIONS = ("normal", "rectangular")
+"""How a certificate states an accuracy: a standard deviation, or the half-width of a limit."""
 
 _TEXTS: dict[str, dict[str, str]] = {
     "en": {
@@ -148,10 +150,15 @@ class _ManualInstrument:
 
 
 class ManualGyrocompass(_ManualInstrument):
-    """The 1Г17 gyrocompass sighting the platform mirror: the reference azimuth, entered by hand.
+    """The 1Г17 gyrocompass sighting the mirror on the platform: the azimuth of the mirror's normal,
+    entered by hand.
 
-    The mirror normal is the platform axis OY_П, ``mirror_offset_deg`` clockwise (from X toward Y)
-    from the device's X axis, so the X axis azimuth is the reading minus that offset.
+    The normal lies ``mirror_offset_deg`` (δ_m, nominally 90°: along OY_П) from the platform's X_П,
+    counted from X toward Y; the device's azimuth follows from the reading and the platform angle at
+    the sighting (`app.maths.reference`, docs/conventions.md). ``accuracy_arcsec`` is the certificate's
+    figure: a standard deviation σ when ``accuracy_distribution`` is ``normal``, the half-width of a
+    rectangular distribution when it is ``rectangular`` (the default: a limit of error with nothing
+    known inside it).
     """
 
     kind = "1Г17 gyrocompass"
@@ -163,19 +170,21 @@ class ManualGyrocompass(_ManualInstrument):
         *,
         mirror_offset_deg: float = 90.0,
         accuracy_arcsec: float = 10.0,
+        accuracy_distribution: str = "rectangular",
         serial: str | None = None,
         lang: Lang = "en",
     ) -> None:
         super().__init__(name, operator, serial=serial, lang=lang)
+        if accuracy_distribution not in ACCURACY_DISTRIBUTIONS:
+            raise ValueError(
+                f"{name}: accuracy_distribution is {' or '.join(ACCURACY_DISTRIBUTIONS)}, not {accuracy_distribution!r}"
+            )
         self.mirror_offset_deg, self.accuracy_arcsec = mirror_offset_deg, accuracy_arcsec
+        self.accuracy_distribution = accuracy_distribution
 
     def read_azimuth_deg(self) -> float:
         """The azimuth of the mirror normal as read on the gyrocompass, in [0°, 360°)."""
         return _wrap_360(self.operator.ask_angle(self._text("azimuth"), *PSI_RANGE_DEG, key="gyrocompass.azimuth"))
-
-    def x_axis_azimuth_deg(self, reading_deg: float) -> float:
-        """The azimuth of the device's X axis, given a gyrocompass reading of the mirror."""
-        return _wrap_360(reading_deg - self.mirror_offset_deg)
 
 
 class ManualStand(_ManualInstrument):

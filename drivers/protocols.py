@@ -117,13 +117,13 @@ class Platform(Identified, Closable, Protocol):
 
 @runtime_checkable
 class Gyrocompass(Identified, Closable, Protocol):
-    """The 1Г17 gyrocompass, sighted on the platform's mirror."""
+    """The 1Г17 gyrocompass, sighted on the mirror fixed on the platform."""
+
+    mirror_offset_deg: float
+    """δ_m: the mirror normal's angle from the platform's X_П, counted from X toward Y."""
 
     def read_azimuth_deg(self) -> float:
         """The mirror normal's azimuth as read on the gyrocompass."""
-
-    def x_axis_azimuth_deg(self, reading_deg: float) -> float:
-        """The device's X axis azimuth from a reading of the mirror."""
 
 
 @runtime_checkable

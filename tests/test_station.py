@@ -177,6 +177,10 @@ FAULTS = [
         SITE + INSTRUMENTS + "  voltmeter_x: {driver: scpi_dmm, port: p, calibration_due: »soon}\n",
         "calibration_due must be a date",
     ),
+    (
+        SITE + INSTRUMENTS + "  gyrocompass: {driver: manual_gyrocompass, accuracy_distribution: »triangular}\n",
+        "gyrocompass.accuracy_distribution is normal or rectangular, not 'triangular'",
+    ),
     ("site:\n  latitude_deg: »95\ninstruments: {}\n", "latitude 95.0° is outside ±90°"),
     ("site:\n  latitude_deg: »north\ninstruments: {}\n", "latitude_deg must be a number"),
     ("site:\n  »name: Lab\ninstruments: {}\n", "lacks 'latitude_deg'"),

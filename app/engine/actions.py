@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from app.engine.plan import Occurrence
+from app.maths.reference import reference_azimuth_deg
 from app.procedures.model import Step
 from app.steps.kind import Context, Outcome, Produced, text_of
 from app.storage.store import StepRecord
@@ -75,8 +76,17 @@ def _platform_stop(driver: Platform, value: None, args: dict[str, Any]) -> dict[
 
 
 def _gyro_azimuth(driver: Gyrocompass, value: None, args: dict[str, Any]) -> dict[str, Any]:
+    """The sighting of the mirror on the platform: the reading A, the platform angle ε it was taken at
+    (read by the step before, the platform stopped) and the station's mirror offset δ_m, recorded
+    with the device's azimuth they give, Ψ_ref = A − ε − δ_m (docs/conventions.md)."""
     reading = driver.read_azimuth_deg()
-    return {"reading_deg": reading, "x_azimuth_deg": driver.x_axis_azimuth_deg(reading)}
+    platform, offset = float(args["platform_deg"]), float(driver.mirror_offset_deg)
+    return {
+        "reading_deg": reading,
+        "platform_deg": platform,
+        "mirror_offset_deg": offset,
+        "x_azimuth_deg": reference_azimuth_deg(reading, platform, offset),
+    }
 
 
 def _quadrant_angle(driver: Quadrant, value: None, args: dict[str, Any]) -> dict[str, Any]:
@@ -129,7 +139,8 @@ ACTIONS: dict[tuple[str, str], Action] = {
             "azimuth",
             "entry",
             _gyro_azimuth,
-            outputs={"reading_deg": "deg", "x_azimuth_deg": "deg"},
+            args={"platform_deg": "number"},
+            outputs={"reading_deg": "deg", "platform_deg": "deg", "mirror_offset_deg": "deg", "x_azimuth_deg": "deg"},
             main="x_azimuth_deg",
         ),
         Action(

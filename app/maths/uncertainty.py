@@ -445,6 +445,27 @@ def _eps_n_term(u_eps_n_deg: float, n_pairs: int, gain: float, harmonic_readings
     )
 
 
+def _gyrocompass_term(accuracy_arcsec: float, distribution: str) -> Contribution:
+    if distribution == "normal":
+        return type_b(
+            "gyrocompass",
+            accuracy_arcsec / 3600.0,
+            "deg",
+            "normal",
+            k=1.0,
+            note=f"1Г17 stated accuracy σ = {accuracy_arcsec:g}″ (normal, as its certificate states it)",
+        )
+    if distribution != "rectangular":
+        raise ValueError(f"gyrocompass: distribution {distribution!r} is not rectangular or normal")
+    return type_b(
+        "gyrocompass",
+        accuracy_arcsec / 3600.0,
+        "deg",
+        "rectangular",
+        note=f"1Г17 stated accuracy ±{accuracy_arcsec:g}″ taken as a rectangular limit",
+    )
+
+
 def budget_for_stage2_azimuth(
     u_eps_n_deg: float,
     n_pairs: int,
@@ -454,6 +475,7 @@ def budget_for_stage2_azimuth(
     *,
     mirror_u_arcsec: float | None = None,
     harmonic_readings: int | None = None,
+    gyro_distribution: Literal["rectangular", "normal"] = "rectangular",
     k: float | Literal["student"] = 2.0,
 ) -> Budget:
     """The uncertainty of the stage-2 azimuth error, Ψ = 360° − εN against the gyrocompass.
@@ -461,11 +483,11 @@ def budget_for_stage2_azimuth(
     - ``series_dispersion`` (type A): the εN series' u (std/√n), ν = n_pairs − 1, c = −1 (at level
       Ψ = 360° − εN); for an εN from the harmonic fit (``harmonic_readings``), the fit's u with
       ν = readings − 6.
-    - ``gyrocompass`` (type B): the 1Г17's stated accuracy from the station file. A stated accuracy
-      of a gyrocompass is a limit of error, not a standard deviation, so it is taken as a
-      rectangular half-width, u = a/√3, as GUM 4.3.7 does for bounds with nothing known of the
-      distribution inside them. Reading the figure as a standard uncertainty (k = 1) instead would
-      give a √3 times larger u; the budget's note records which reading was taken.
+    - ``gyrocompass`` (type B): the 1Г17's stated accuracy from the station file, as its certificate
+      states it (``gyro_distribution``, the station's ``accuracy_distribution``, which the simulator
+      draws from too): a limit of error is a rectangular half-width, u = a/√3, as GUM 4.3.7 does for
+      bounds with nothing known of the distribution inside them (the default); a standard deviation
+      is a normal u = σ (k = 1). The budget's note records which reading was taken.
     - ``repeatability`` (type A, optional): the dispersion of ``n_repeats`` repeated series, for
       their mean (u = s/√n, ν = n − 1). It already holds the εN noise, so with it the budget counts
       that noise twice (conservative).
@@ -474,13 +496,7 @@ def budget_for_stage2_azimuth(
     """
     items = [
         _eps_n_term(u_eps_n_deg, n_pairs, -1.0, harmonic_readings),
-        type_b(
-            "gyrocompass",
-            gyro_accuracy_arcsec / 3600.0,
-            "deg",
-            "rectangular",
-            note=f"1Г17 stated accuracy ±{gyro_accuracy_arcsec:g}″ taken as a rectangular limit",
-        ),
+        _gyrocompass_term(gyro_accuracy_arcsec, gyro_distribution),
     ]
     if (n_repeats is None) != (repeat_std_deg is None):
         raise ValueError("give both n_repeats and repeat_std_deg, or neither")

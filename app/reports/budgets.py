@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Literal
 
 from app.maths.uncertainty import (
     HP34401A_10V_1YEAR,
@@ -37,6 +38,8 @@ class StationInputs:
     psi_vernier_arcmin: float
     tilt_vernier_arcmin: float
     voltmeter: VoltmeterSpec = HP34401A_10V_1YEAR
+    gyro_distribution: Literal["rectangular", "normal"] = "rectangular"
+    """How the gyrocompass's certificate states ``gyro_accuracy_arcsec`` (``accuracy_distribution``)."""
 
     @classmethod
     def of(cls, station: Station | None) -> StationInputs:
@@ -47,10 +50,12 @@ class StationInputs:
         accuracy = gyro.options.get("accuracy_arcsec") if gyro is not None else None
         psi = stand.options.get("psi_resolution_arcmin") if stand is not None else None
         tilt = stand.options.get("tilt_resolution_arcmin") if stand is not None else None
+        distribution = gyro.options.get("accuracy_distribution") if gyro is not None else None
         return cls(
             None if accuracy is None else float(accuracy),
             STAND_VERNIER_ARCMIN["psi"] if psi is None else float(psi),
             STAND_VERNIER_ARCMIN["theta"] if tilt is None else float(tilt),
+            gyro_distribution="normal" if distribution == "normal" else "rectangular",
         )
 
 
@@ -121,7 +126,11 @@ def stage2_series_budget(
         return None
     try:
         return budget_for_stage2_azimuth(
-            eps_u_deg, eps_pairs or 0, inputs.gyro_accuracy_arcsec or 0.0, harmonic_readings=harmonic_readings
+            eps_u_deg,
+            eps_pairs or 0,
+            inputs.gyro_accuracy_arcsec or 0.0,
+            harmonic_readings=harmonic_readings,
+            gyro_distribution=inputs.gyro_distribution,
         )
     except ValueError:
         return None
@@ -152,6 +161,7 @@ def stage2_mean_budget(
             n if repeat_std is not None else None,
             repeat_std,
             harmonic_readings=harmonic_readings,
+            gyro_distribution=inputs.gyro_distribution,
         )
     except ValueError:
         return None

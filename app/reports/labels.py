@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+from app.reports import metrology_labels
+
 LANGS = ("ru", "en")
 
 _LABELS: dict[str, dict[str, str]] = {
@@ -574,6 +576,13 @@ _TERMS: dict[str, dict[str, dict[str, str]]] = {
         },
     },
 }
+
+
+for _lang in LANGS:
+    _LABELS[_lang].update(metrology_labels.LABELS[_lang])
+for _kind, _table in metrology_labels.TERMS.items():
+    for _lang in LANGS:
+        _TERMS.setdefault(_kind, {}).setdefault(_lang, {}).update(_table[_lang])
 
 
 def _check_same_keys() -> None:

@@ -322,7 +322,11 @@ class SimulatedBench:
                 f"driver: modbus_platform, {modbus}, unit: {PLATFORM_UNIT}, settle_s: 0.05",
                 "SIM-PLATFORM",
             ),
-            ("gyrocompass", "driver: manual_gyrocompass, mirror_offset_deg: 90.0, accuracy_arcsec: 10.0", "SIM-1G17"),
+            (
+                "gyrocompass",
+                "driver: manual_gyrocompass, mirror_offset_deg: 90.0, accuracy_arcsec: 10.0, accuracy_distribution: normal",
+                "SIM-1G17",
+            ),
             (
                 "stand",
                 f"driver: sim_stand, {control}, psi_resolution_arcmin: 3.0, tilt_resolution_arcmin: 6.0",

@@ -84,6 +84,21 @@ def mount_euler(axis: str, pointing: str, psi_deg: float, platform_angle_deg: fl
     return (_CARDINAL_DEG[pointing] - platform_angle_deg + offset) % 360.0, 0.0, 0.0
 
 
+def mirror_normal_azimuth_deg(
+    attitude_deg: tuple[float, float, float], platform_angle_deg: float, mirror_offset_deg: float
+) -> float:
+    """The azimuth (from North toward East, [0, 360)) of the normal of the mirror fixed on the platform.
+
+    The normal lies in the platform's plane at ``mirror_offset_deg`` from the platform's X_П, and the
+    platform is turned by ``platform_angle_deg`` from the device's X toward its Y, so in the body it
+    is (cos β, sin β, 0) with β = ε + δ_m; the device's attitude carries it into the level frame,
+    where the gyrocompass sights its horizontal projection.
+    """
+    beta = math.radians(platform_angle_deg + mirror_offset_deg)
+    normal = euler_matrix(*attitude_deg) @ np.array([math.cos(beta), math.sin(beta), 0.0])
+    return math.degrees(math.atan2(float(normal[1]), float(normal[0]))) % 360.0
+
+
 def euler_from_matrix(c: np.ndarray) -> tuple[float, float, float]:
     """Ψ in [0, 360), Θ, Φ (degrees) of a body → level matrix; at Θ = ±90° Φ is taken as 0."""
     theta = math.degrees(math.asin(max(-1.0, min(1.0, -float(c[2, 0])))))

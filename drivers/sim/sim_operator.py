@@ -5,9 +5,12 @@ the sim-control Modbus unit (`drivers.sim.control.SimControl`), so it works from
 than the simulator's. It answers by the question's ``key``:
 
 ====================================  ======================================================
-``gyrocompass.azimuth``               the true azimuth of the mirror normal: the X axis azimuth
-                                      + ``mirror_offset_deg``, with a normal error of σ =
-                                      ``accuracy_arcsec``, in [0, 360)
+``gyrocompass.azimuth``               the true azimuth of the normal of the mirror on the platform
+                                      (`drivers.sim.geometry.mirror_normal_azimuth_deg`: the
+                                      attitude, the platform angle ε and ``mirror_offset_deg``), with
+                                      an error drawn as the station states the gyrocompass's accuracy:
+                                      normal with σ = ``accuracy_arcsec``, or rectangular with that
+                                      half-width (``accuracy_distribution``); in [0, 360)
 ``quadrant.angle``                    the Z axis' deviation from the vertical (or, with Z near
                                       horizontal, from the horizontal): 0 for a level mount, plus
                                       a normal error of σ = ``quadrant_accuracy_arcsec``
@@ -39,11 +42,14 @@ import numpy as np
 
 from drivers.operator import Lang, TranscriptEntry
 from drivers.sim.control import DEFAULT_UNIT, SimControl, seeded_rng
+from drivers.sim.geometry import mirror_normal_azimuth_deg
 from drivers.sim.sensors import KNOBS
 
 _T = TypeVar("_T")
 _STAND_RESOLUTION_ARCMIN = {"psi": 3.0, "theta": 6.0, "phi": 6.0}
 _CHOICES = {"engine.on_error": "abort", "engine.paused": "continue", "engine.on_fail": "continue"}
+# the simulator's own words for a certificate's distribution (drivers.manual has the executive's)
+_ACCURACY_DISTRIBUTIONS = ("normal", "rectangular")
 
 
 def _wrap_360(angle_deg: float) -> float:
@@ -84,6 +90,7 @@ class SimulatedOperator:
         seed: int | None = None,
         mirror_offset_deg: float = 90.0,
         accuracy_arcsec: float = 10.0,
+        accuracy_distribution: str = "rectangular",
         quadrant_accuracy_arcsec: float = 5.0,
         human_factor: tuple[float, float] = (0.7, 1.05),
         lang: Lang = "en",
@@ -95,6 +102,11 @@ class SimulatedOperator:
             control if control is not None else SimControl(host, port, unit, timeout_s, instrument="simulated operator")
         )
         self.mirror_offset_deg, self.accuracy_arcsec = mirror_offset_deg, accuracy_arcsec
+        if accuracy_distribution not in _ACCURACY_DISTRIBUTIONS:
+            raise ValueError(
+                f"the gyrocompass's accuracy is {' or '.join(_ACCURACY_DISTRIBUTIONS)}, not {accuracy_distribution!r}"
+            )
+        self.accuracy_distribution = accuracy_distribution
         self.quadrant_accuracy_arcsec = quadrant_accuracy_arcsec
         low, high = human_factor
         if not 0 < low <= high:
@@ -135,8 +147,9 @@ class SimulatedOperator:
         self, prompt: str, low_deg: float | None = None, high_deg: float | None = None, *, key: str | None = None
     ) -> float:
         if key == "gyrocompass.azimuth":
-            truth = self.control.truth().x_azimuth_deg + self.mirror_offset_deg
-            value = _wrap_360(truth + self._normal(self.accuracy_arcsec / 3600.0))
+            truth = self.control.truth()
+            normal_deg = mirror_normal_azimuth_deg(truth.attitude_deg, truth.platform_angle_deg, self.mirror_offset_deg)
+            value = _wrap_360(normal_deg + self._gyrocompass_error_deg())
         elif key == "quadrant.angle":
             tilt = self.control.truth().z_tilt_deg
             deviation = tilt if tilt <= 45.0 else abs(90.0 - tilt) if tilt <= 135.0 else 180.0 - tilt
@@ -191,6 +204,13 @@ class SimulatedOperator:
 
     def _normal(self, sigma: float) -> float:
         return float(self._generator().normal(0.0, sigma)) if sigma > 0 else 0.0
+
+    def _gyrocompass_error_deg(self) -> float:
+        """One error of the gyrocompass, as its certificate states the distribution."""
+        limit_deg = self.accuracy_arcsec / 3600.0
+        if self.accuracy_distribution == "rectangular":
+            return float(self._generator().uniform(-limit_deg, limit_deg)) if limit_deg > 0 else 0.0
+        return self._normal(limit_deg)
 
     def _trim_turns(self, resistor: str) -> float:
         if resistor not in KNOBS:

@@ -29,21 +29,12 @@ def test_gyrocompass_wraps_360_to_0() -> None:
     assert ManualGyrocompass("gyrocompass", ScriptedOperator(["360"])).read_azimuth_deg() == 0.0
 
 
-@pytest.mark.parametrize(
-    ("reading_deg", "offset_deg", "expected_deg"),
-    [
-        (90.0, 90.0, 0.0),
-        (45.0, 90.0, 315.0),
-        (123.456, 90.0, 33.456),
-        (10.0, 0.0, 10.0),
-        (0.0, 90.0, 270.0),
-    ],
-)
-def test_x_axis_azimuth_is_the_reading_less_the_mirror_offset(
-    reading_deg: float, offset_deg: float, expected_deg: float
-) -> None:
-    gyrocompass = ManualGyrocompass("gc", ScriptedOperator([]), mirror_offset_deg=offset_deg)
-    assert gyrocompass.x_axis_azimuth_deg(reading_deg) == pytest.approx(expected_deg)
+def test_gyrocompass_states_its_accuracy_as_one_distribution() -> None:
+    normal = ManualGyrocompass("gc", ScriptedOperator([]), accuracy_arcsec=5, accuracy_distribution="normal")
+    assert (normal.accuracy_arcsec, normal.accuracy_distribution) == (5, "normal")
+    assert ManualGyrocompass("gc", ScriptedOperator([])).accuracy_distribution == "rectangular"
+    with pytest.raises(ValueError, match="normal or rectangular, not 'triangular'"):
+        ManualGyrocompass("gc", ScriptedOperator([]), accuracy_distribution="triangular")
 
 
 def test_gyrocompass_options_and_identity() -> None:

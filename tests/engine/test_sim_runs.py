@@ -25,6 +25,10 @@ def simulated_session(tmp_path: Path, simulator: SimulatedBench, store: Store, *
     return Session(store, bench)
 
 
+def angle_diff_deg(a: float, b: float) -> float:
+    return (a - b + 180.0) % 360.0 - 180.0
+
+
 def measurements(store: Store, run_id: int, suffix: str) -> list[dict]:
     return [m for m in store.show_run(run_id)["measurements"] if m["name"].endswith(suffix)]
 
@@ -81,9 +85,13 @@ def test_stage1_trims_every_channel_to_nominal(tmp_path: Path, store: Store) -> 
     assert len(tries) == 8 and all(t >= 1 for t in tries)
 
 
-def test_stage2_series_under_conditions(tmp_path: Path, store: Store) -> None:
+def test_stage2_series_under_conditions_with_the_platform_left_turned(tmp_path: Path, store: Store) -> None:
+    """The platform stands at ε = 137° when the gyrocompass sights the mirror on it: the reference is
+    A − ε − δ_m, and the old A − 90° would be 137° off and fail every series' check."""
     procedure = load(procedure_path("stage2_eps_n"))
     with SimulatedBench(seed=5, trimmed=True) as simulator:
+        simulator.model.set_angle_deg(137.0)
+        true_psi_deg = simulator.model.x_axis_azimuth_deg()
         session = simulated_session(tmp_path, simulator, store)
         run_id = session.start(
             procedure,
@@ -95,6 +103,12 @@ def test_stage2_series_under_conditions(tmp_path: Path, store: Store) -> None:
         conditions = simulator.control().conditions()
         session.bench.close()
     assert result.status == "passed", result.counts
+    sighting = {m["name"]: m["value"] for m in store.show_run(run_id)["measurements"] if m["step_path"] == "reference"}
+    assert sighting["reference.platform_deg"] == pytest.approx(137.0, abs=1e-3)
+    assert sighting["reference.mirror_offset_deg"] == 90.0
+    # the gyrocompass's ±10″ and the float32 registers
+    assert angle_diff_deg(sighting["reference"], true_psi_deg) == pytest.approx(0.0, abs=12 / 3600)
+    assert abs(angle_diff_deg((sighting["reference.reading_deg"] - 90.0) % 360.0, true_psi_deg)) > 100.0
     errors = [m["value"] for m in measurements(store, run_id, "error.error_deg") if m["verdict"]]
     assert len(errors) == 2 and max(abs(e) for e in errors) < 0.5
     lags = [m["value"] for m in measurements(store, run_id, "eps_n.lag_deg")]

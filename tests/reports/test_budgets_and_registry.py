@@ -32,6 +32,27 @@ def test_stage2_series_budget_by_hand() -> None:
     assert budget.dof_eff == pytest.approx(budget.combined_u**4 / (0.01**4 / 3.0))
 
 
+def test_the_gyrocompass_enters_as_its_certificate_states_it(tmp_path) -> None:
+    """σ = 10″ normal is u = 10″ (k = 1), √3 times the rectangular ±10″; the station file says which."""
+    from app.station import load_station
+
+    station = tmp_path / "station.yaml"
+    station.write_text(
+        "site: {latitude_deg: 55.75}\n"
+        "instruments:\n"
+        "  gyrocompass: {driver: manual_gyrocompass, accuracy_arcsec: 10, accuracy_distribution: normal}\n",
+        encoding="utf-8",
+    )
+    inputs = StationInputs.of(load_station(station))
+    assert inputs.gyro_distribution == "normal"
+    budget = stage2_series_budget(inputs, 0.01, 4)
+    assert budget is not None
+    row = budget.row("gyrocompass")
+    assert (row.distribution, row.divisor, row.u) == ("normal", 1.0, pytest.approx(10.0 / 3600.0))
+    assert budget.combined_u == pytest.approx(math.sqrt(0.01**2 + (10.0 / 3600.0) ** 2))
+    assert StationInputs.of(None).gyro_distribution == "rectangular"
+
+
 def test_stage2_mean_budget_by_hand() -> None:
     # Two repeats: errors 0.02° and 0.04° (s = 0.0141421°, u = s/√2 = 0.01°), series u 0.006° and 0.008°
     # (the mean's: √(0.006² + 0.008²)/2 = 0.005°), gyrocompass as above.
@@ -78,7 +99,7 @@ def test_the_protocol_prints_the_budget_of_the_stored_values(sim_campaign: Campa
             "WHERE s.run_id = ? AND s.path = 'conditions[1].series' AND m.name = 'eps_n.u_deg'",
             (run,),
         ).fetchone()[0]
-    u_gyro = 10.0 / 3600.0 / math.sqrt(3.0)
+    u_gyro = 10.0 / 3600.0  # the simulator's station states σ = 10″, normal, and draws its errors so
     assert series.expanded_u_deg == pytest.approx(2.0 * math.sqrt(u**2 + u_gyro**2))
 
 

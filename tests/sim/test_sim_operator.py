@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from app.maths.reference import reference_azimuth_deg
 from drivers.manual import ManualGyrocompass, ManualQuadrant, ManualStand
 from drivers.sim.control import SimControl
 from drivers.sim.modbus_server import SimModbusServer
@@ -43,17 +44,67 @@ def angle_diff_deg(a: float, b: float) -> float:
     return (a - b + 180.0) % 360.0 - 180.0
 
 
-def test_gyrocompass_reading_is_the_truth_within_its_accuracy(operator: SimulatedOperator, model: DeviceModel) -> None:
-    model.set_attitude_euler(300.0, 0.0, 0.0)  # the mirror normal at 300° + 90° = 30°
+def test_gyrocompass_reading_is_the_truth_within_its_normal_accuracy(
+    server: SimModbusServer, model: DeviceModel
+) -> None:
+    model.set_attitude_euler(300.0, 0.0, 0.0)  # the mirror normal at 300° + 0° + 90° = 30°
+    operator = SimulatedOperator(port=server.port, seed=21, accuracy_distribution="normal")
     gyro = ManualGyrocompass("gyrocompass", operator)
     readings = np.array([gyro.read_azimuth_deg() for _ in range(300)])
+    operator.close()
     errors_arcsec = np.array([angle_diff_deg(r, 30.0) for r in readings]) * 3600.0
     assert np.all((readings >= 0.0) & (readings < 360.0))
     assert np.all(np.abs(errors_arcsec) < 5 * 10.0)
     assert abs(np.mean(errors_arcsec)) < 4 * 10.0 / math.sqrt(len(readings))
     assert np.std(errors_arcsec) == pytest.approx(10.0, rel=0.2)
-    assert gyro.x_axis_azimuth_deg(readings[0]) == pytest.approx(300.0, abs=50 / 3600)
     assert operator.transcript[0].key == "gyrocompass.azimuth"
+
+
+def test_gyrocompass_error_is_rectangular_when_the_certificate_states_a_limit(
+    server: SimModbusServer, model: DeviceModel
+) -> None:
+    model.set_attitude_euler(300.0, 0.0, 0.0)
+    operator = SimulatedOperator(port=server.port, seed=22, accuracy_arcsec=10.0)
+    readings = [operator.ask_angle("azimuth", 0.0, 360.0, key="gyrocompass.azimuth") for _ in range(400)]
+    operator.close()
+    errors_arcsec = np.array([angle_diff_deg(r, 30.0) for r in readings]) * 3600.0
+    assert np.all(np.abs(errors_arcsec) <= 10.0 + 1e-6)  # never beyond the half-width
+    assert np.std(errors_arcsec) == pytest.approx(10.0 / math.sqrt(3.0), rel=0.15)
+    assert np.max(np.abs(errors_arcsec)) > 9.0  # and spread to its edges
+
+
+@pytest.mark.parametrize(
+    ("attitude_deg", "platform_deg", "offset_deg"),
+    [
+        ((300.0, 0.0, 0.0), 0.0, 90.0),
+        ((300.0, 0.0, 0.0), 137.25, 90.0),
+        ((12.5, 0.0, 0.0), 351.0, 90.0),
+        ((200.0, 0.0, 0.0), 45.0, 87.5),
+        ((75.0, 0.0, 0.0), 270.0, 0.0),
+        ((123.0, 0.3, -0.2), 61.0, 90.0),
+    ],
+)
+def test_the_reference_formula_against_the_simulators_mirror(
+    server: SimModbusServer,
+    model: DeviceModel,
+    attitude_deg: tuple[float, float, float],
+    platform_deg: float,
+    offset_deg: float,
+) -> None:
+    """The simulated operator sights the mirror on the simulated platform (the simulator's own
+    geometry); app.maths.reference turns the reading back into the device's azimuth."""
+    model.set_attitude_euler(*attitude_deg)
+    model.set_angle_deg(platform_deg)
+    operator = SimulatedOperator(port=server.port, seed=5, accuracy_arcsec=0.0, mirror_offset_deg=offset_deg)
+    reading = operator.ask_angle("azimuth", 0.0, 360.0, key="gyrocompass.azimuth")
+    operator.close()
+    psi_ref = reference_azimuth_deg(reading, model.angle_deg(), offset_deg)
+    tilt_rad = math.radians(math.hypot(attitude_deg[1], attitude_deg[2]))
+    # float32 registers carry the angles to about 1e-5°; a tilt moves the sighted azimuth by O(α²)
+    assert abs(angle_diff_deg(psi_ref, attitude_deg[0])) < 2e-4 + math.degrees(tilt_rad**2)
+    if platform_deg:
+        # the formula used before this convention, A − 90°, is off by the platform angle
+        assert abs(angle_diff_deg((reading - 90.0) % 360.0, attitude_deg[0])) > 0.5
 
 
 def test_gyrocompass_wraps_near_north(server: SimModbusServer, model: DeviceModel) -> None:

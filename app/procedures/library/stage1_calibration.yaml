@@ -15,7 +15,7 @@ description:
     horizontal (zero trimmed in ПТНА), then vertical up and down (scale trimmed in ПТНА). Each ДУС
     channel's axis is brought horizontal and East–West (zero compensated in УПДУС), then turned 90° in
     azimuth into the meridian (scale trimmed in ПТНД).
-instruments: [voltmeter_x, voltmeter_y, sa1, dividing_head, quadrant, gyrocompass, trims]
+instruments: [voltmeter_x, voltmeter_y, sa1, platform, dividing_head, quadrant, gyrocompass, trims]
 parameters:
   samples: {value: 10, title: {ru: "Отсчётов вольтметра", en: "Voltmeter readings"}}
   accel_scale_v_per_ms2: {value: 0.5, unit: V/(m/s²), title: {ru: "Номинальный масштаб акселерометра", en: "Nominal accelerometer scale"}}
@@ -47,10 +47,16 @@ steps:
     tolerance: $verticality_deg
     unit: deg
     on_fail: abort
+  - id: sighting_platform
+    kind: set
+    instrument: platform
+    action: stop
+    name: sighting_platform
   - id: initial_azimuth
     kind: entry
     instrument: gyrocompass
     action: azimuth
+    args: {platform_deg: $sighting_platform}
     name: initial_azimuth
   - id: spindle_horizontal
     kind: set

@@ -58,10 +58,16 @@ steps:
     tolerance: $verticality_deg
     unit: deg
     on_fail: abort
+  - id: sighting_platform
+    kind: set
+    instrument: platform
+    action: stop
+    name: sighting_platform
   - id: reference
     kind: entry
     instrument: gyrocompass
     action: azimuth
+    args: {platform_deg: $sighting_platform}
     name: reference
   - id: sa1_omega
     kind: set

@@ -35,7 +35,7 @@ from app.reports.runs import StageRun
 from app.reports.sections.section import Reads, Section
 from app.storage.store import Store
 
-REFERENCE = Reads("reference", "entry", "reference", ("reading_deg",))
+REFERENCE = Reads("reference", "entry", "reference", ("reading_deg", "platform_deg", "mirror_offset_deg"))
 VERTICALITY = Reads("verticality", "entry", "verticality")
 CONDITIONS = Reads("conditions", "loop", fields=("speed_dps", "delay_s", "noise_v"))
 DUS = Reads("conditions.dus", "set", "dus", ("delay_s", "noise_v"))
@@ -136,6 +136,9 @@ class Stage2:
     run: StageRun
     reference_deg: float | None
     mirror_reading_deg: float | None
+    sighting_platform_deg: float | None
+    """The platform angle ε at the sighting."""
+    mirror_offset_deg: float | None
     verticality_deg: float | None
     series: list[Series]
     conditions: list[Condition]
@@ -274,6 +277,8 @@ def stage2(run: StageRun) -> Stage2:
         run,
         reference,
         run.value(REFERENCE.at(), REFERENCE.value("reading_deg")),
+        run.value(REFERENCE.at(), REFERENCE.value("platform_deg")),
+        run.value(REFERENCE.at(), REFERENCE.value("mirror_offset_deg")),
         run.value(VERTICALITY.at(), VERTICALITY.value()),
         series,
         conditions,
