@@ -13,11 +13,13 @@ from dataclasses import dataclass
 from typing import Any
 
 from app import __version__
+from app.calibration_chain import CalibrationInForce, calibration_for, values_of_run
 from app.engine.controls import Controls
 from app.engine.engine import Engine, RunResult
 from app.engine.events import Listener
 from app.engine.plan import Occurrence, parameters_of
 from app.errors import NpoError
+from app.procedures.check import calibration_fields
 from app.procedures.loader import load
 from app.procedures.model import Procedure
 from app.station import Instruments, Station, open_instruments
@@ -93,11 +95,20 @@ def overdue_warnings(station: Station, names: tuple[str, ...], today: dt.date | 
 
 class Session:
     def __init__(
-        self, store: Store, bench: Bench, *, listener: Listener | None = None, controls: Controls | None = None
+        self,
+        store: Store,
+        bench: Bench,
+        *,
+        listener: Listener | None = None,
+        controls: Controls | None = None,
+        calibration_override: str | None = None,
     ) -> None:
         self.store, self.bench = store, bench
         self.listener = listener
         self.controls = controls or Controls()
+        self.calibration_override = calibration_override
+        """The operator's written reason to start a run without a calibration the rules accept
+        (app.calibration_chain); it holds for every stage this session starts."""
 
     def start(
         self,
@@ -108,10 +119,12 @@ class Session:
         parent_run_id: int | None = None,
         device_type: str = "НПО",
     ) -> int:
-        """Open the instruments, record the run and its warnings; the run id to `run`."""
+        """Check the device's calibration where the procedure takes it (`CalibrationRefused` before
+        anything is recorded), open the instruments, record the run and its warnings; the run id to `run`."""
+        site = self.bench.station.site
+        calibration = self._calibration(procedure, device, parameters)
         names = all_instruments(procedure)
         self.bench.open(names)
-        site = self.bench.station.site
         run_id = self.store.create_run(
             RunInfo(
                 procedure_name=procedure.id,
@@ -134,13 +147,33 @@ class Session:
                 parameters=parameters_of(procedure, parameters),
                 parent_run_id=parent_run_id,
                 station_id=self.bench.station.station_id,
+                calibration_run_id=calibration.run_id if calibration is not None else None,
+                calibration_override=calibration.override if calibration is not None else None,
             ),
             _instrument_infos(self.bench, names),
         )
-        for warning in overdue_warnings(self.bench.station, names):
+        warnings = overdue_warnings(self.bench.station, names)
+        if calibration is not None and calibration.override is not None:
+            warnings.append(f"calibration rules overridden by the operator: {calibration.override}")
+        for warning in warnings:
             self.store.log(run_id, "warning", warning)
             self.bench.operator.show(f"WARNING: {warning}")
         return run_id
+
+    def _calibration(
+        self, procedure: Procedure, device: str, parameters: Mapping[str, Any] | None
+    ) -> CalibrationInForce | None:
+        wanted = calibration_fields(procedure)
+        if not wanted:
+            return None
+        return calibration_for(
+            self.store,
+            device,
+            wanted,
+            parameters_of(procedure, parameters),
+            validity_days=self.bench.station.site.calibration_validity_days,
+            override=self.calibration_override,
+        )
 
     def reopen(self, procedure: Procedure) -> None:
         """Open the instruments of a resumed run (its record already lists them)."""
@@ -149,14 +182,22 @@ class Session:
     def run(self, procedure: Procedure, run_id: int) -> RunResult:
         row = self.store.run_row(run_id)
         site = self.bench.station.site
+        parameters = json.loads(row["parameters_json"])
+        wanted = calibration_fields(procedure)
+        calibration = (
+            values_of_run(self.store, row["calibration_run_id"], row["calibration_override"], wanted, parameters)
+            if wanted
+            else None
+        )
         engine = Engine(
             procedure,
             self.store,
             run_id,
             self.bench.instruments or {},
             self.bench.operator,
-            parameters=json.loads(row["parameters_json"]),
+            parameters=parameters,
             site={"latitude_deg": row["latitude_deg"], "g_ms2": row["g_ms2"], "height_m": site.height_m},
+            calibration=calibration,
             device_serial=row["device"],
             lang=self.bench.lang,
             listener=self.listener,

@@ -137,6 +137,9 @@ class Site:
     g_ms2: float
     lang: str
     drift_limits: Mapping[str, float] = field(default_factory=dict)
+    calibration_validity_days: float | None = None
+    """How old the device's stage-1 calibration may be for a run that takes it (app.calibration_chain);
+    None: no limit of age."""
 
 
 @dataclass(frozen=True)
@@ -235,7 +238,7 @@ def _site(node: yaml.Node, reader: f.Reader) -> Site | None:
         reader.bad(node, f"'site' must be a mapping, found {kind_name(node)}")
         return None
     raw = dict(items(node, reader.source, reader.problems))
-    allowed = {"name", "latitude_deg", "height_m", "gravity", "lang", "drift_limits"}
+    allowed = {"name", "latitude_deg", "height_m", "gravity", "lang", "drift_limits", "calibration_validity_days"}
     for key, value in raw.items():
         if key not in allowed:
             reader.bad(value, f"unknown site key '{key}'; allowed: {', '.join(sorted(allowed))}")
@@ -256,6 +259,14 @@ def _site(node: yaml.Node, reader: f.Reader) -> Site | None:
     if "drift_limits" in raw:
         limits = f.mapping_of(f.number)(reader, raw["drift_limits"])
         drift = limits if isinstance(limits, dict) else {}
+    validity = None
+    if "calibration_validity_days" in raw:
+        validity = _number(raw["calibration_validity_days"], reader, "calibration_validity_days")
+        if validity is not None and not validity > 0:
+            reader.bad(
+                raw["calibration_validity_days"], f"calibration_validity_days must be positive, not {validity:g}"
+            )
+            validity = None
     if latitude is None or height is None:
         return None
     if isinstance(gravity, (int, float)) and not isinstance(gravity, bool):
@@ -268,7 +279,7 @@ def _site(node: yaml.Node, reader: f.Reader) -> Site | None:
     else:
         reader.bad(raw.get("gravity", node), f"gravity is seed, wgs84 or a value in m/s², not {gravity!r}")
         return None
-    return Site(str(name), latitude, height, model, g, lang, drift)
+    return Site(str(name), latitude, height, model, g, lang, drift, validity)
 
 
 def _option(node: yaml.Node, kind: type | tuple[type, ...], reader: f.Reader, what: str) -> Any:

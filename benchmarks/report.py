@@ -57,7 +57,9 @@ def _render_figures(folder: Path) -> list[Figure]:
     from tests.support.sim_campaign import DEVICE, stage_run
 
     with Store(folder / "stage3.sqlite") as store:
-        run_id = stage_run(store, folder, "stage3_kpa5", device=DEVICE, seed=3)
+        run_id = stage_run(
+            store, folder, "stage3_kpa5", device=DEVICE, seed=3, calibration_override="a benchmark of the protocol"
+        )
         record = registry.issue(store, [run_id], dt.date(2026, 1, 1))
         render_pdf(render_html(build(store, record), "ru"), record.issued, "warm-up")  # imports, font caches
         html_s = best_of(lambda: render_html(build(store, record), "ru"), 3)

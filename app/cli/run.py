@@ -56,6 +56,12 @@ def register(commands: argparse._SubParsersAction) -> None:
         metavar="NAME=VALUE",
         help="override a procedure parameter: a number or a list of numbers, e.g. --param turns=3, --set speeds_dps=[3, 6]",
     )
+    run.add_argument(
+        "--calibration-override",
+        metavar="REASON",
+        help="start although the device has no stage-1 calibration the rules accept (none, or too old): "
+        "the written reason is recorded with the run and printed in its protocol",
+    )
     run.add_argument("--quiet", action="store_true", help="print only the summary")
     add_db(run)
     run.set_defaults(handler=_run)
@@ -151,7 +157,9 @@ def _run(args: argparse.Namespace) -> int:
     procedure = load_reported(procedure_path(args.procedure))
     overrides = _overrides(args.param, procedure)
     with Store(database_location(args.db)) as store, bench_for(args, procedure) as bench:
-        session = Session(store, bench, listener=TerminalProgress(quiet=args.quiet))
+        session = Session(
+            store, bench, listener=TerminalProgress(quiet=args.quiet), calibration_override=args.calibration_override
+        )
         run_id = session.start(procedure, args.device, args.operator, overrides)
         print(f"run {run_id} started: {procedure.id} {procedure.version} on device {args.device}")
         result = session.run(procedure, run_id)
@@ -208,6 +216,12 @@ def _runs_show(args: argparse.Namespace) -> int:
         f"  started {info['started']}, finished {info['finished'] or '—'}; site {info['site']} "
         f"φ0 = {info['latitude_deg']}°, g = {info['g_ms2']:.6f} m/s²"
     )
+    if info["calibration_run_id"] is not None or info["calibration_override"] is not None:
+        used = (
+            f"run {info['calibration_run_id']}" if info["calibration_run_id"] is not None else "none (nominal values)"
+        )
+        override = f"; overridden: {info['calibration_override']}" if info["calibration_override"] else ""
+        print(f"  calibration: {used}{override}")
     for step in info["steps"]:
         note = step["error"] or step["note"]
         print(f"  {step['path']:<36} {step['kind']:<11} {step['state']:<8} {note}")

@@ -47,6 +47,7 @@ class Engine:
         *,
         parameters: Mapping[str, Any],
         site: Mapping[str, float],
+        calibration: Mapping[str, float] | None = None,
         device_serial: str,
         lang: str = "ru",
         listener: Listener | None = None,
@@ -59,7 +60,7 @@ class Engine:
         self.listener: Listener = listener or (lambda event: None)
         self.controls = controls or Controls()
         self.run_child = run_child
-        self.values = Values(parameters, site)
+        self.values = Values(parameters, site, calibration)
         self._listener_failed = False
         self.plan = expand(procedure, parameters)
         self.ctx = Context(

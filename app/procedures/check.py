@@ -1,7 +1,8 @@
 """The checks of meaning made before a run: instruments, actions, functions and references.
 
 Every reference must name something already produced at that point of the procedure: a parameter,
-the site (`$site.latitude_deg`, `$site.g_ms2`, `$site.height_m`), a loop variable in scope, or a
+the site (`$site.latitude_deg`, `$site.g_ms2`, `$site.height_m`), the device's stage-1 calibration
+(`$calibration.accel_x_scale_v_per_ms2`, …: app.calibration_chain), a loop variable in scope, or a
 value of an earlier step. A loop's values stay inside the loop.
 """
 
@@ -10,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from typing import Any
 
+from app.calibration_chain import FIELDS as CALIBRATION_FIELDS
 from app.engine.actions import ACTIONS, Action
 from app.procedures.model import Procedure, Ref, Step, Where
 from app.procedures.nodes import Problems
@@ -29,6 +31,18 @@ def _refs(value: Any) -> Iterable[Ref]:
     elif isinstance(value, (list, tuple)):
         for item in value:
             yield from _refs(item)
+
+
+def calibration_fields(procedure: Procedure) -> frozenset[str]:
+    """The fields of the device's calibration the procedure's own steps take (``$calibration.…``)."""
+    return frozenset(
+        ref.field for step in procedure.walk() for ref in _refs(step.spec) if ref.name == "calibration" and ref.field
+    )
+
+
+def takes_calibration(procedure: Procedure) -> bool:
+    """The procedure, or one it includes (a campaign's stage 3), converts voltages with the calibration."""
+    return bool(calibration_fields(procedure)) or any(takes_calibration(c) for c in procedure.children.values())
 
 
 class Checker:
@@ -52,6 +66,7 @@ class Checker:
                 )
         scope = Scope({name: Produced(True) for name in procedure.parameters})
         scope.names["site"] = Produced(False, SITE_FIELDS)
+        scope.names["calibration"] = Produced(False, frozenset(CALIBRATION_FIELDS))
         self.steps(procedure.steps, scope)
         self.problems.raise_if_any()
 

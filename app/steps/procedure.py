@@ -3,6 +3,7 @@ this one, with ``parameters`` passed to it: a campaign's stages."""
 
 from __future__ import annotations
 
+from app.calibration_chain import CalibrationRefused
 from app.engine.controls import RunAborted
 from app.engine.plan import Occurrence
 from app.procedures import fields as f
@@ -19,7 +20,10 @@ def check(checker: Checker, step: Step, scope: Scope) -> None:
 
 
 def run(occurrence: Occurrence, ctx: Context) -> Outcome:
-    status = ctx.run_child(occurrence)
+    try:
+        status = ctx.run_child(occurrence)
+    except CalibrationRefused as refused:
+        return Outcome(StepRecord("failed", error=str(refused)))
     if status == "aborted":
         raise RunAborted(f"{occurrence.path}: the included procedure was aborted")
     return Outcome(StepRecord("passed" if status == "passed" else "failed", note=f"included run ended {status}"))

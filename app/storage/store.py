@@ -94,6 +94,10 @@ class RunInfo:
     parent_run_id: int | None = None
     station_id: str | None = None
     """The station's name in the laboratory; None: an unnamed station."""
+    calibration_run_id: int | None = None
+    """The stage-1 run whose calibration this run converts its voltages with (app.calibration_chain)."""
+    calibration_override: str | None = None
+    """The operator's written reason where that calibration was taken against the rules."""
 
 
 @dataclass(frozen=True)
@@ -197,7 +201,8 @@ class Store:
                 conn,
                 "INSERT INTO runs (procedure_id, device_id, site_id, parent_run_id, procedure_path, operator, station, "
                 "station_text, latitude_deg, g_ms2, parameters_json, software_version, lang, started, "
-                "status, pid, host, station_id) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, 'running', ?, ?, ?)",
+                "status, pid, host, station_id, calibration_run_id, calibration_override) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, 'running', ?, ?, ?, ?, ?)",
                 (
                     procedure_id,
                     device_id,
@@ -216,6 +221,8 @@ class Store:
                     os.getpid(),
                     socket.gethostname(),
                     info.station_id,
+                    info.calibration_run_id,
+                    info.calibration_override,
                 ),
             )
             for instrument in instruments:
@@ -501,12 +508,25 @@ class Store:
             "lang": row["lang"],
             "parent_run_id": row["parent_run_id"],
             "child_runs": self.child_runs(run_id),
+            **self._calibration_used(row),
             "parameters": json.loads(row["parameters_json"]),
             "instruments": instruments,
             "steps": steps,
             "measurements": measurements,
             "log": log,
         }
+
+    def _calibration_used(self, row: Row) -> dict[str, Any]:
+        """The calibration a run took; a campaign's is that of the stage that took one."""
+        if row["calibration_run_id"] is None and row["calibration_override"] is None:
+            child = self.conn.execute(
+                "SELECT calibration_run_id, calibration_override FROM runs WHERE parent_run_id = ? AND "
+                "(calibration_run_id IS NOT NULL OR calibration_override IS NOT NULL) ORDER BY id LIMIT 1",
+                (row["id"],),
+            ).fetchone()
+            if child is not None:
+                row = child
+        return {"calibration_run_id": row["calibration_run_id"], "calibration_override": row["calibration_override"]}
 
     def child_runs(self, run_id: int) -> list[int]:
         """The runs started by ``run_id`` (a campaign's stages), in order."""

@@ -30,6 +30,17 @@ TEXTS: dict[str, dict[str, str]] = {
     "start.procedure": {"ru": "Методика", "en": "Procedure"},
     "start.device": {"ru": "Заводской номер прибора", "en": "Device serial number"},
     "start.operator": {"ru": "Оператор", "en": "Operator"},
+    "start.calibration_override": {
+        "ru": "Причина работы без действующей калибровки (только если её нет)",
+        "en": "Reason to run without a valid calibration (only where there is none)",
+    },
+    "start.calibration_override_hint": {
+        "ru": "Этап 3 переводит напряжения по последней успешной калибровке этапа 1 этого прибора; без неё "
+        "или с устаревшей запуск отклоняется, если не указана причина. Причина записывается в прогон и в протокол.",
+        "en": "Stage 3 converts the voltages with this device's latest passed stage-1 calibration; without one, or "
+        "with one too old, the start is refused unless a reason is given. The reason is recorded with the run "
+        "and printed in the protocol.",
+    },
     "start.parameters": {"ru": "Параметры методики", "en": "Procedure parameters"},
     "start.parameters_hint": {
         "ru": "Значения в записи YAML, например [0, 90]; изменённые записываются с прогоном.",

@@ -310,7 +310,10 @@ class RunManager:
         overrides: Mapping[str, Any],
         lang: str,
         actor: Actor,
+        calibration_override: str | None = None,
     ) -> int:
+        """``calibration_override``: the operator's written reason to start without a calibration the
+        rules accept (app.calibration_chain), recorded with the run."""
         device, operator_name = device.strip(), operator_name.strip()
         if not device:
             raise NpoError("enter the serial number of the device")
@@ -323,7 +326,7 @@ class RunManager:
             operator = self._operator(lang)
             bench = Bench(self.station, operator, lang)
             controls = Controls()
-            session = Session(store, bench, controls=controls)
+            session = Session(store, bench, controls=controls, calibration_override=calibration_override)
             try:
                 run_id = session.start(procedure, device, operator_name, dict(overrides))
             except BaseException:

@@ -10,6 +10,7 @@ site:
   height_m: 150                # used by gravity: wgs84 only
   gravity: seed                # seed | wgs84 | a value in m/s² (e.g. 9.81563 from a gravimetric survey)
   lang: ru                     # language of the operator's prompts: ru | en
+  calibration_validity_days: 90  # stage 3 takes the device's stage-1 calibration only this fresh (or an override)
   drift_limits:                # what the calibration history flags as drift
     zero_v: 0.005              # a zero offset that moved more than 5 mV since the last calibration
     scale_relative: 0.002      # a scale factor that moved more than 0.2 %

@@ -301,6 +301,7 @@ class SimulatedBench:
             "  height_m: 0.0",
             "  gravity: seed" if self.model.g_ms2 is None else f"  gravity: {self.model.g_ms2!r}",
             f"  lang: {self.lang}",
+            "  calibration_validity_days: 30",
             "instruments:",
         ]
         modbus = self._modbus_connection()

@@ -18,6 +18,8 @@ from app.storage.store import Store
 from drivers.sim.bench import SimulatedBench
 from drivers.sim.modbus_server import FaultPlan
 
+NO_STAGE1 = "a test of the engine, not of the device: the nominal K_a and no zero"
+
 
 def test_runs_list_and_show_json(tmp_path: Path, capsys) -> None:
     db = str(tmp_path / "npo.sqlite")
@@ -42,6 +44,8 @@ def test_runs_list_and_show_json(tmp_path: Path, capsys) -> None:
             "theta_values=[0]",
             "--param",
             "phi_values=[15]",
+            "--calibration-override",
+            "a test of the engine, not of the device",
         ]
     )
     assert status == 0
@@ -76,12 +80,14 @@ def test_overdue_calibration_is_warned_and_recorded(tmp_path: Path, store: Store
         text = simulator.station_text(today=dt.date.today() - dt.timedelta(days=400))
         station = parse_station(text, "overdue.yaml")
         operator = simulator.simulated_operator()
-        session = Session(store, Bench(station, operator, "en"))
+        session = Session(store, Bench(station, operator, "en"), calibration_override=NO_STAGE1)
         run_id = session.start(
             procedure, "SN-8", "Simulated", {"psi_values": [0], "theta_values": [0], "phi_values": [0]}
         )
         session.bench.close()
-    warnings = [entry for entry in store.show_run(run_id)["log"] if entry["kind"] == "warning"]
+    logged = [entry["message"] for entry in store.show_run(run_id)["log"] if entry["kind"] == "warning"]
+    assert logged[-1] == f"calibration rules overridden by the operator: {NO_STAGE1}"  # no stage 1 before
+    warnings = [{"message": message} for message in logged[:-1]]
     assert warnings and all("calibration was due" in w["message"] for w in warnings)
     assert any(w["message"].startswith("voltmeter_x:") for w in warnings)
     due = {i["name"]: i["calibration_due"] for i in store.show_run(run_id)["instruments"]}
@@ -99,7 +105,7 @@ def test_an_error_then_retry_records_both_attempts(tmp_path: Path, store: Store)
             return "retry" if key == "engine.on_error" else answer_choice(prompt, choices, key=key)
 
         operator.ask_choice = retry_on_error
-        session = Session(store, Bench(station, operator, "en"))
+        session = Session(store, Bench(station, operator, "en"), calibration_override=NO_STAGE1)
         run_id = session.start(
             procedure, "SN-10", "Simulated", {"psi_values": [45], "theta_values": [0], "phi_values": [0]}
         )
@@ -122,7 +128,7 @@ def test_a_second_process_reads_while_a_run_writes(tmp_path: Path) -> None:
     seen: list[int] = []
     with SimulatedBench(seed=10, trimmed=True) as simulator, Store(db) as store:
         station = load_station(simulator.write_station(tmp_path / "station.yaml"))
-        session = Session(store, Bench(station, simulator.simulated_operator(), "en"))
+        session = Session(store, Bench(station, simulator.simulated_operator(), "en"), calibration_override=NO_STAGE1)
         run_id = session.start(
             procedure, "SN-11", "Simulated", {"psi_values": [0, 180], "theta_values": [0], "phi_values": [0]}
         )

@@ -20,9 +20,11 @@ SMALL_STAGE3 = {"psi_values": [0, 135, 270], "theta_values": [-15, 15], "phi_val
 
 
 def simulated_session(tmp_path: Path, simulator: SimulatedBench, store: Store, **operator_options) -> Session:
+    """Stage 3 on its own takes the nominal K_a under an override: these are tests of the runs, not of
+    the calibration chain (tests/engine/test_calibration_chain.py)."""
     station_file = simulator.write_station(tmp_path / "station.yaml")
     bench = Bench(load_station(station_file), simulator.simulated_operator(**operator_options), "en")
-    return Session(store, bench)
+    return Session(store, bench, calibration_override="a test of the runs on the simulator, not of the device")
 
 
 def angle_diff_deg(a: float, b: float) -> float:

@@ -44,7 +44,9 @@ def test_twenty_kills_and_resumes(tmp_path: Path) -> None:
     db = tmp_path / "npo.sqlite"
     with simulator_process(seed=12, trimmed=True) as station:
         common = ["--station", str(station), "--operator-sim", "--db", str(db), "--quiet"]
-        command = [NPO, "run", "stage3_kpa5", "--device", "SN-20", "--operator", "Simulated", *PARAMETERS, *common]
+        override = ["--calibration-override", "a test of kills and resumes, not of the device"]
+        command = [NPO, "run", "stage3_kpa5", "--device", "SN-20", "--operator", "Simulated", *PARAMETERS, *override]
+        command += common
         kills = 0
         while kills < KILLS:
             process = subprocess.Popen(

@@ -17,6 +17,7 @@ from app.storage.connection import StorageError
 from app.storage.store import Store
 from drivers.sim.bench import SimulatedBench
 
+NO_STAGE1 = "a test of the engine, not of the device: the nominal K_a and no zero"
 POSITIONS = {"psi_values": [0, 90, 180], "theta_values": [0], "phi_values": [0]}
 
 
@@ -35,7 +36,9 @@ def test_the_run_ends_clearly_and_nothing_stored_is_lost(tmp_path: Path, how: st
     with SimulatedBench(seed=11, trimmed=True) as simulator:
         station = load_station(simulator.write_station(tmp_path / "station.yaml"))
         with Store(db) as store:
-            session = Session(store, Bench(station, simulator.simulated_operator(), "en"))
+            session = Session(
+                store, Bench(station, simulator.simulated_operator(), "en"), calibration_override=NO_STAGE1
+            )
             run_id = session.start(procedure, "SN-12", "Simulated", POSITIONS)
             finished: list[str] = []
 
@@ -63,7 +66,9 @@ def test_the_run_ends_clearly_and_nothing_stored_is_lost(tmp_path: Path, how: st
         with Store(db) as store:
             # "running" while this process, which held the run, lives; "interrupted" once it has gone
             assert store.show_run(run_id)["status"] == "running" and store.show_run(run_id)["finished"] is None
-            session = Session(store, Bench(station, simulator.simulated_operator(), "en"))
+            session = Session(
+                store, Bench(station, simulator.simulated_operator(), "en"), calibration_override=NO_STAGE1
+            )
             store.claim_run(run_id)
             session.reopen(procedure)
             result = session.run(procedure, run_id)

@@ -119,6 +119,24 @@ def test_stage3_numbers_equal_the_stored_ones(ru: str, store: Store, rendered: R
     assert "не завершено" in ru  # the position of the skipped reading, and so the stage
 
 
+def test_stage3_names_the_calibration_the_campaigns_stage1_made(
+    ru: str, en: str, store: Store, rendered: Rendered
+) -> None:
+    stage1, stage3 = rendered.ids["stage1"], rendered.ids["stage3"]
+    assert store.show_run(stage3)["calibration_run_id"] == stage1
+    assert store.show_run(rendered.ids["campaign"])["calibration_run_id"] == stage1
+    made = store.conn.execute("SELECT MAX(created) FROM calibrations WHERE run_id = ?", (stage1,)).fetchone()[0][:10]
+    scale_x = store.conn.execute(
+        "SELECT value FROM calibrations WHERE run_id = ? AND sensor = 'accel_x' AND quantity = 'scale' "
+        "AND phase = 'after'",
+        (stage1,),
+    ).fetchone()[0]
+    assert f"по калибровке этапа 1 этого прибора: прогон {stage1} от {made}" in ru
+    assert f"with this device's stage-1 calibration: run {stage1} of {made}" in en
+    assert f"X — {number(scale_x, 5, 'ru')} В/(м/с²)" in ru
+    assert "Deviation: the calibration rules were overridden" not in en
+
+
 def test_stage1_and_stage2_numbers_equal_the_stored_ones(ru: str, store: Store, rendered: Rendered) -> None:
     after = store.conn.execute(
         "SELECT value, uncertainty FROM calibrations WHERE run_id = ? AND sensor = 'dus_y' "

@@ -23,6 +23,7 @@ from drivers.sim.bench import SimulatedBench
 from drivers.sim.modbus_server import RTU_LINE, FaultPlan, SimModbusServer
 from drivers.sim.model import DeviceModel
 
+NO_STAGE1 = "a test of the engine, not of the device: the nominal K_a and no zero"
 LINKS = [
     pytest.param("rtu", "pty", id="modbus-rtu+rs232"),
     pytest.param("tcp", "lan", id="modbus-tcp+scpi-socket"),
@@ -52,7 +53,7 @@ def test_a_series_and_a_position_over_the_link(tmp_path: Path, store: Store, mod
             assert str(voltmeter["resource"]).startswith("TCPIP::127.0.0.1::")
         else:
             assert voltmeter["host"] == "127.0.0.1" and isinstance(voltmeter["port"], int)
-        session = Session(store, Bench(station, simulator.simulated_operator(), "en"))
+        session = Session(store, Bench(station, simulator.simulated_operator(), "en"), calibration_override=NO_STAGE1)
         results = {}
         for name, parameters in (("stage2_eps_n", STAGE2), ("stage3_kpa5", ONE_POSITION)):
             procedure = load(procedure_path(name))

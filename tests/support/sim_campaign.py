@@ -113,15 +113,23 @@ def copy_db(source: Path, target: Path) -> Path:
 
 
 def stage_run(
-    store: Store, folder: Path, name: str, *, device: str, seed: int, parameters: dict[str, Any] | None = None
+    store: Store,
+    folder: Path,
+    name: str,
+    *,
+    device: str,
+    seed: int,
+    parameters: dict[str, Any] | None = None,
+    calibration_override: str | None = None,
 ) -> int:
-    """One shipped procedure run on a simulator of its own, as `npo run NAME --sim --operator-sim`."""
+    """One shipped procedure run on a simulator of its own, as `npo run NAME --sim --operator-sim`
+    (stage 3 with no stage 1 before it needs ``calibration_override``, its reason)."""
     procedure = load(procedure_path(name))
     with SimulatedBench(seed=seed, trimmed="trims" not in procedure.instruments) as simulator:
         station_file = folder / f"station-{seed}.yaml"
         station_file.write_text(station_text(simulator), encoding="utf-8")
         bench = Bench(load_station(station_file), simulator.simulated_operator(), "ru")
-        session = Session(store, bench)
+        session = Session(store, bench, calibration_override=calibration_override)
         try:
             run_id = session.start(procedure, device, OPERATOR, parameters)
             session.run(procedure, run_id)

@@ -48,6 +48,8 @@ def start_run(page: Any, server: Server, procedure: str, device: str, operator: 
     page.fill("#device", device)
     if operator is not None:
         page.fill("#operator", operator)
+    if procedure == "stage3_kpa5":  # stage 3 on its own: the nominal K_a, a deviation the run records
+        page.fill("#calibration-override", "a test of the console, not of the device")
     if parameters:
         page.click("details.params summary")
         for name, value in parameters.items():

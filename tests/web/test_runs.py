@@ -189,7 +189,7 @@ def test_a_bench_fault_at_the_start_leaves_the_console_free(tmp_path: Path) -> N
     try:
         stage3 = load(procedure_path("stage3_kpa5"))
         with pytest.raises(NpoError, match="the station has no instrument"):
-            manager.start(stage3, "SN-1", "ivanov", {}, "en", IVANOV)
+            manager.start(stage3, "SN-1", "ivanov", {}, "en", IVANOV, "a test of the console, not of the device")
         assert manager.active is None
         assert start(manager) >= 1
     finally:

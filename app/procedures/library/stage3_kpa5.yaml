@@ -7,11 +7,15 @@ title:
 description:
   ru: >-
     Прибор закреплён на стенде КПА-5, стенд выставлен в горизонт и на север по квадранту и гирокомпасу.
-    В каждом положении стенда (Ψ, Θ, Φ): SA1 в «a», отсчёты ЦВX, ЦВY, вычисление Θ и Φ; SA1 в «ω»,
+    Напряжения акселерометров переводятся по последней успешной калибровке этапа 1 этого прибора
+    (масштаб и нуль каждого акселерометра). В каждом положении стенда (Ψ, Θ, Φ): SA1 в «a», отсчёты
+    ЦВX, ЦВY, вычисление Θ и Φ; SA1 в «ω»,
     вращение платформы в обе стороны, εN; вычисление Ψ и сравнение с установками стенда.
   en: >-
     The device is fixed on the KPA-5 stand, aligned to the level and to North with the quadrant and the
-    gyrocompass. In each stand position (Ψ, Θ, Φ): SA1 to «a», read ЦВX and ЦВY, compute Θ and Φ; SA1 to
+    gyrocompass. The accelerometers' voltages are converted with the device's latest passed stage-1
+    calibration (each accelerometer's scale and zero). In each stand position (Ψ, Θ, Φ): SA1 to «a»,
+    read ЦВX and ЦВY, compute Θ and Φ; SA1 to
     «ω», rotate the platform both ways, εN; compute Ψ and compare with the stand's settings.
 instruments: [voltmeter_x, voltmeter_y, sa1, platform, stand]
 parameters:
@@ -22,7 +26,12 @@ parameters:
   turns: {value: 2, unit: turn, title: {ru: "Оборотов в каждую сторону", en: "Turns each way"}}
   speed_dps: {value: 6.0, unit: deg/s, title: {ru: "Скорость платформы", en: "Platform speed"}}
   samples: {value: 10, title: {ru: "Отсчётов вольтметра", en: "Voltmeter readings"}}
-  accel_scale_v_per_ms2: {value: 0.5, unit: V/(m/s²), title: {ru: "Масштаб акселерометров K_a", en: "Accelerometer scale K_a"}}
+  accel_scale_v_per_ms2:
+    value: 0.5
+    unit: V/(m/s²)
+    title:
+      ru: "Номинальный масштаб акселерометров K_a (только без калибровки, по решению оператора)"
+      en: "Nominal accelerometer scale K_a (only without a calibration, on the operator's override)"
   psi_tolerance_deg: {value: 0.5, unit: deg, title: {ru: "Допуск по Ψ", en: "Ψ tolerance"}}
   tilt_tolerance_deg: {value: 0.2, unit: deg, title: {ru: "Допуск по Θ, Φ", en: "Θ, Φ tolerance"}}
 steps:
@@ -64,8 +73,9 @@ steps:
       - id: tilt
         kind: compute
         function: tilt
-        inputs: {u_x_v: $u_x, u_y_v: $u_y, scale_x_v_per_ms2: $accel_scale_v_per_ms2,
-                 scale_y_v_per_ms2: $accel_scale_v_per_ms2, g_ms2: $site.g_ms2}
+        inputs: {u_x_v: $u_x, u_y_v: $u_y, g_ms2: $site.g_ms2,
+                 scale_x_v_per_ms2: $calibration.accel_x_scale_v_per_ms2, zero_x_v: $calibration.accel_x_zero_v,
+                 scale_y_v_per_ms2: $calibration.accel_y_scale_v_per_ms2, zero_y_v: $calibration.accel_y_zero_v}
         name: tilt
       - id: sa1_omega
         kind: set

@@ -14,6 +14,7 @@ from typing import ClassVar
 
 from matplotlib.figure import Figure
 
+from app.calibration_chain import recorded_values
 from app.figures import WIDTH_IN, style, to_svg
 from app.maths.uncertainty import Budget
 from app.procedures.model import Procedure
@@ -78,6 +79,17 @@ class AngleSummary:
 
 
 @dataclass(frozen=True)
+class CalibrationUsed:
+    """The stage-1 calibration the run converted its voltages with (app.calibration_chain)."""
+
+    run_id: int | None
+    """None: the device had none, and the nominal values were taken under the override."""
+    date: str | None
+    values: dict[str, float]
+    override: str | None
+
+
+@dataclass(frozen=True)
 class Stage3:
     run: StageRun
     positions: list[Position]
@@ -85,6 +97,8 @@ class Stage3:
     verdict: str
     """pass when every position is complete and every check passed; fail when a check failed;
     incomplete otherwise."""
+    calibration: CalibrationUsed | None = None
+    """None for a run recorded before the calibration chain (it took the nominal K_a and no zero)."""
 
 
 def _reading(run: StageRun, scope: str, name: str) -> Reading | None:
@@ -155,7 +169,19 @@ def _summary(angle: str, positions: list[Position]) -> AngleSummary:
     )
 
 
-def stage3(run: StageRun) -> Stage3:
+def calibration_used(store: Store, run: StageRun) -> CalibrationUsed | None:
+    run_id, override = run.info.get("calibration_run_id"), run.info.get("calibration_override")
+    if run_id is None and override is None:
+        return None
+    if run_id is None:
+        return CalibrationUsed(None, None, {}, override)
+    row = store.conn.execute("SELECT MAX(created) FROM calibrations WHERE run_id = ?", (run_id,)).fetchone()
+    return CalibrationUsed(
+        int(run_id), row[0][:10] if row and row[0] else None, recorded_values(store, run_id), override
+    )
+
+
+def stage3(run: StageRun, calibration: CalibrationUsed | None = None) -> Stage3:
     inputs = StationInputs.of(run.station)
     positions = [
         _position(run, index, scope, inputs) for index, scope in enumerate(run.loop_scopes(POSITIONS.path), start=1)
@@ -167,7 +193,7 @@ def stage3(run: StageRun) -> Stage3:
         verdict = "pass"
     else:
         verdict = "incomplete"
-    return Stage3(run, positions, summaries, verdict)
+    return Stage3(run, positions, summaries, verdict, calibration)
 
 
 def errors_plot(stage: Stage3, labels: Labels) -> str | None:
@@ -234,7 +260,7 @@ class Stage3Section(Section):
         return [POSITIONS, STAND, *READINGS.values(), SERIES, TILT, AZIMUTH, ERRORS, *CHECKS.values()]
 
     def build(self, store: Store, run: StageRun) -> Stage3:
-        return stage3(run)
+        return stage3(run, calibration_used(store, run))
 
     def plots(self, data: Stage3, labels: Labels) -> dict[str, str | None]:
         return {"errors": errors_plot(data, labels), "histogram": histogram_plot(data, labels)}

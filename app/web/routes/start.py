@@ -13,6 +13,7 @@ from starlette.concurrency import run_in_threadpool
 from app.engine.estimate import rotation_estimate
 from app.errors import NpoError
 from app.instruments import check_instrument, kind_of
+from app.procedures.check import takes_calibration
 from app.procedures.model import Procedure
 from app.web import i18n
 from app.web.console import actor_of, checked_form, console_of, is_htmx, see_other, session_of
@@ -37,6 +38,7 @@ def start_page(
     values: dict[str, str] | None = None,
     device: str = "",
     operator: str = "",
+    calibration_override: str = "",
 ) -> HTMLResponse:
     console = console_of(request)
     available = console.shipped()
@@ -67,6 +69,8 @@ def start_page(
         checks=checks,
         device=device,
         operator=operator,
+        takes_calibration=chosen is not None and takes_calibration(chosen),
+        calibration_override=calibration_override,
         instruments=console.station_rows(),
         step_counts={p.id: sum(1 for _ in p.walk()) for p in available},
         estimate=estimate_of(chosen, values or {}) if chosen is not None else None,
@@ -116,17 +120,32 @@ async def start(request: Request) -> Response:
     session = session_of(request)
     operator = session.user if session.user is not None else str(form.get("operator", ""))
     values = {key.removeprefix("param."): str(value) for key, value in form.items() if key.startswith("param.")}
+    reason = str(form.get("calibration_override", ""))
     try:
         procedure = console.procedure_named(name)
         overrides = parse_overrides(procedure, values)
         run_id = await run_in_threadpool(
-            console.manager.start, procedure, device, operator, overrides, session.lang, actor_of(request, operator)
+            console.manager.start,
+            procedure,
+            device,
+            operator,
+            overrides,
+            session.lang,
+            actor_of(request, operator),
+            reason.strip() or None,
         )
     except ConsoleBusy as busy:
         return see_other(f"/runs/{busy.run_id}", request)
     except (NpoError, OSError) as error:
         return start_page(
-            request, 400, procedure_name=name, error=str(error), values=values, device=device, operator=operator
+            request,
+            400,
+            procedure_name=name,
+            error=str(error),
+            values=values,
+            device=device,
+            operator=operator,
+            calibration_override=reason,
         )
     return see_other(f"/runs/{run_id}", request)
 

@@ -1,0 +1,160 @@
+"""The calibration chain: a procedure that converts voltages takes the device's calibration from stage 1.
+
+A procedure names what it takes as ``$calibration.<field>`` (``accel_x_zero_v``,
+``accel_x_scale_v_per_ms2``, … ``dus_y_scale_dph_per_v``, see `FIELDS`). Before such a run starts,
+`calibration_for` finds the device's latest **passed** run that recorded a calibration (stage 1, alone
+or in a campaign) and takes its values as left (phase ``after``). It refuses, naming the device and
+what is missing, when there is none, when that run lacks a field the procedure takes, or when it is
+older than the station's ``site.calibration_validity_days``. An operator may override a refusal with
+a written reason: the run then takes the old calibration, or with none the nominal values (zeros of
+0 V, the procedure's nominal scale parameters), and the reason is recorded with the run and printed
+in its protocol. The run records which calibration run it used (``calibration_run_id``); a resumed
+run takes that same calibration again.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+from app.errors import NpoError
+from app.storage.store import Store
+
+FIELDS: dict[str, tuple[str, str, str]] = {
+    "accel_x_zero_v": ("accel_x", "zero", "V"),
+    "accel_x_scale_v_per_ms2": ("accel_x", "scale", "V/(m/s²)"),
+    "accel_y_zero_v": ("accel_y", "zero", "V"),
+    "accel_y_scale_v_per_ms2": ("accel_y", "scale", "V/(m/s²)"),
+    "dus_x_zero_v": ("dus_x", "zero", "V"),
+    "dus_x_scale_dph_per_v": ("dus_x", "scale", "(°/h)/V"),
+    "dus_y_zero_v": ("dus_y", "zero", "V"),
+    "dus_y_scale_dph_per_v": ("dus_y", "scale", "(°/h)/V"),
+}
+"""``$calibration.<field>`` → the stored calibration's sensor, quantity and unit."""
+
+NOMINAL_SCALE_PARAMETERS = {
+    "accel_x_scale_v_per_ms2": "accel_scale_v_per_ms2",
+    "accel_y_scale_v_per_ms2": "accel_scale_v_per_ms2",
+    "dus_x_scale_dph_per_v": "dus_scale_dph_per_v",
+    "dus_y_scale_dph_per_v": "dus_scale_dph_per_v",
+}
+"""A scale field → the procedure parameter holding its nominal value, taken only under an override
+when the device has no calibration at all."""
+
+
+class CalibrationRefused(NpoError):
+    """The run cannot take a calibration it can stand behind; an override with a reason may start it."""
+
+
+@dataclass(frozen=True)
+class CalibrationInForce:
+    """The calibration a run converts its voltages with."""
+
+    run_id: int | None
+    """The stage-1 run it comes from; None: no calibration, the nominal values under an override."""
+    date: str | None
+    """When that run recorded it (ISO, UTC)."""
+    values: Mapping[str, float] = field(default_factory=dict)
+    override: str | None = None
+    """The operator's written reason for taking it against the rules, if one was needed."""
+
+
+def _latest_passed_calibration_run(store: Store, device: str) -> tuple[int, str] | None:
+    row = store.conn.execute(
+        "SELECT c.run_id, MAX(c.created) AS created FROM calibrations c JOIN devices d ON d.id = c.device_id "
+        "JOIN runs r ON r.id = c.run_id WHERE d.serial = ? AND r.status = 'passed' AND c.phase = 'after' "
+        "GROUP BY c.run_id ORDER BY created DESC, c.run_id DESC LIMIT 1",
+        (device,),
+    ).fetchone()
+    return None if row is None else (int(row["run_id"]), str(row["created"]))
+
+
+def recorded_values(store: Store, run_id: int) -> dict[str, float]:
+    """The calibration a stage-1 run left (phase ``after``), as ``$calibration`` fields."""
+    by_quantity = {
+        (r["sensor"], r["quantity"]): float(r["value"])
+        for r in store.conn.execute(
+            "SELECT sensor, quantity, value FROM calibrations WHERE run_id = ? AND phase = 'after' ORDER BY id",
+            (run_id,),
+        )
+    }
+    return {name: by_quantity[key[:2]] for name, key in FIELDS.items() if key[:2] in by_quantity}
+
+
+def _age_days(created: str, today: dt.date) -> int:
+    return (today - dt.datetime.fromisoformat(created).date()).days
+
+
+def calibration_for(
+    store: Store,
+    device: str,
+    wanted: frozenset[str],
+    parameters: Mapping[str, object],
+    *,
+    validity_days: float | None,
+    override: str | None = None,
+    today: dt.date | None = None,
+) -> CalibrationInForce:
+    """The calibration a run of ``device`` that takes the fields ``wanted`` starts with, by the rules
+    above; `CalibrationRefused` when the rules refuse it and no ``override`` reason is given."""
+    reason = (override or "").strip() or None
+    unknown = sorted(wanted - set(FIELDS))
+    if unknown:
+        raise NpoError(f"unknown calibration field(s) {', '.join(unknown)}; known: {', '.join(FIELDS)}")
+    today = today or dt.datetime.now(dt.UTC).date()
+    latest = _latest_passed_calibration_run(store, device)
+    if latest is None:
+        problem = f"device {device} has no passed stage-1 calibration in this database"
+        if reason is None:
+            raise CalibrationRefused(f"{problem}: run stage 1 first, or override with a written reason")
+        return CalibrationInForce(None, None, _nominal(wanted, parameters, problem), reason)
+    run_id, created = latest
+    values = recorded_values(store, run_id)
+    missing = sorted(wanted - set(values))
+    if missing:
+        raise CalibrationRefused(
+            f"device {device}: its latest passed calibration (run {run_id} of {created[:10]}) lacks "
+            f"{', '.join(missing)}, which this procedure takes"
+        )
+    age = _age_days(created, today)
+    if validity_days is not None and age > validity_days:
+        problem = (
+            f"device {device}: its latest passed calibration (run {run_id} of {created[:10]}) is {age} days old, "
+            f"beyond the station's calibration_validity_days of {validity_days:g}"
+        )
+        if reason is None:
+            raise CalibrationRefused(f"{problem}: calibrate it again, or override with a written reason")
+        return CalibrationInForce(run_id, created, {k: values[k] for k in wanted}, reason)
+    return CalibrationInForce(run_id, created, {k: values[k] for k in wanted})
+
+
+def values_of_run(
+    store: Store,
+    calibration_run_id: int | None,
+    override: str | None,
+    wanted: frozenset[str],
+    parameters: Mapping[str, object],
+) -> dict[str, float]:
+    """The calibration a run recorded at its start, again (a resumed run takes the same one)."""
+    if calibration_run_id is None:
+        if override is None:
+            raise CalibrationRefused("the run recorded no calibration at its start, and takes one")
+        return _nominal(wanted, parameters, "the run took the nominal values")
+    values = recorded_values(store, calibration_run_id)
+    return {k: values[k] for k in wanted if k in values}
+
+
+def _nominal(wanted: frozenset[str], parameters: Mapping[str, object], problem: str) -> dict[str, float]:
+    values: dict[str, float] = {}
+    for name in sorted(wanted):
+        if FIELDS[name][1] == "zero":
+            values[name] = 0.0
+            continue
+        nominal = parameters.get(NOMINAL_SCALE_PARAMETERS[name])
+        if isinstance(nominal, bool) or not isinstance(nominal, (int, float)):
+            raise CalibrationRefused(
+                f"{problem}, and the procedure has no nominal {NOMINAL_SCALE_PARAMETERS[name]} to take for {name}"
+            )
+        values[name] = float(nominal)
+    return values
