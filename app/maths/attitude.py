@@ -19,6 +19,10 @@ from app.maths.earth import EARTH_RATE_DPH, check_latitude
 MIN_PROJECTION = 0.05
 # Largest accepted dΨ/dεN: beyond it a 0.01° error in εN costs more than 0.1° of azimuth.
 MAX_GAIN = 10.0
+# How far, as a fraction of the measured projection, the chosen root's projection may lie from what the
+# ДУС amplitude shows: the ДУС scale is known to a fraction of a per cent, so a root 20 % off is not the
+# device's position.
+PROJECTION_AGREEMENT = 0.2
 
 
 class AttitudeError(ValueError):
@@ -110,7 +114,13 @@ def _coefficients(theta: Angles, phi: Angles, eps: Angles, lat: Angles, xp: Modu
 
 
 def azimuth_from(
-    theta_deg: float, phi_deg: float, eps_n_deg: float, lat_deg: float, *, min_projection: float = MIN_PROJECTION
+    theta_deg: float,
+    phi_deg: float,
+    eps_n_deg: float,
+    lat_deg: float,
+    *,
+    min_projection: float = MIN_PROJECTION,
+    measured_projection: float | None = None,
 ) -> Azimuth:
     """Solve A1·cosΨ + B1·sinΨ + C1 = 0, sin²Ψ + cos²Ψ = 1, A2·cosΨ + B2·sinΨ + C2 > 0.
 
@@ -120,6 +130,14 @@ def azimuth_from(
     is valid, when both are (the seed's system cannot tell them apart), when the projection implied
     by the chosen root is below ``min_projection``·Ω_E (a station or procedure may state its own
     threshold), or when a small error of εN would move Ψ by more than ``MAX_GAIN`` times as much.
+
+    ``measured_projection`` is |ω_XY|/Ω_E as the series saw it: the ДУС signal's amplitude times the
+    channel's scale. The equations fix εN's line and its sense but not the projection's size, so on
+    their own they cannot tell a true root whose projection is tiny (the device really sees almost no
+    Earth rate) from the other root with a large one; the amplitude can. With it, the solution is
+    refused when the measured projection is below the threshold, and when the chosen root's
+    projection differs from it by more than ``PROJECTION_AGREEMENT`` of it. Without it, the caller
+    answers for the series' signal (`app.maths.dus_signal`).
     """
     check_latitude(lat_deg)
     if not (math.isfinite(min_projection) and 0.0 < min_projection < 1.0):
@@ -127,6 +145,15 @@ def azimuth_from(
     for name, value in (("theta", theta_deg), ("phi", phi_deg), ("eps_n", eps_n_deg)):
         if not math.isfinite(value):
             raise ValueError(f"{name} = {value} is not a finite number")
+    if measured_projection is not None:
+        if not (math.isfinite(measured_projection) and measured_projection >= 0.0):
+            raise ValueError(f"the measured projection {measured_projection} must be a finite number ≥ 0")
+        if measured_projection < min_projection:
+            raise AttitudeError(
+                f"the ДУС amplitude shows an Earth-rate projection on the XY plane of only "
+                f"{measured_projection:.4f}·Ω_E = {measured_projection * EARTH_RATE_DPH:.4f} °/h, below the "
+                f"threshold {min_projection:g}·Ω_E = {min_projection * EARTH_RATE_DPH:.4f} °/h: εN carries no azimuth"
+            )
     a1, b1, c1, a2, b2, c2 = _coefficients(
         math.radians(theta_deg), math.radians(phi_deg), math.radians(eps_n_deg), math.radians(lat_deg)
     )
@@ -170,13 +197,31 @@ def azimuth_from(
             f"{projections[best]:.4f}·Ω_E = {projections[best] * EARTH_RATE_DPH:.4f} °/h, below the threshold "
             f"{min_projection:g}·Ω_E = {min_projection * EARTH_RATE_DPH:.4f} °/h: εN carries no azimuth"
         )
+    if (
+        measured_projection is not None
+        and abs(projections[best] - measured_projection) > PROJECTION_AGREEMENT * measured_projection
+    ):
+        raise AttitudeError(
+            f"Ψ = {wrap_360(math.degrees(roots[best])):.4f}° implies an Earth-rate projection of "
+            f"{projections[best]:.4f}·Ω_E, but the ДУС amplitude shows {measured_projection:.4f}·Ω_E: the "
+            "inputs are not of one position (check Θ, Φ and the ДУС scale)"
+        )
     return Azimuth(wrap_360(math.degrees(roots[best])), gain, projections[best])
 
 
-def attitude_from(a_x_ms2: float, a_y_ms2: float, eps_n_deg: float, lat_deg: float, g_ms2: float) -> Attitude:
-    """The whole of stage 3's computation: accelerations and εN to Ψ, Θ, Φ."""
+def attitude_from(
+    a_x_ms2: float,
+    a_y_ms2: float,
+    eps_n_deg: float,
+    lat_deg: float,
+    g_ms2: float,
+    *,
+    measured_projection: float | None = None,
+) -> Attitude:
+    """The whole of stage 3's computation: accelerations and εN (and, where the series measured it,
+    the projection its ДУС amplitude shows) to Ψ, Θ, Φ."""
     tilt = tilt_from_accelerations(a_x_ms2, a_y_ms2, g_ms2)
-    azimuth = azimuth_from(tilt.theta_deg, tilt.phi_deg, eps_n_deg, lat_deg)
+    azimuth = azimuth_from(tilt.theta_deg, tilt.phi_deg, eps_n_deg, lat_deg, measured_projection=measured_projection)
     return Attitude(azimuth.psi_deg, tilt.theta_deg, tilt.phi_deg, azimuth.gain, azimuth.projection)
 
 

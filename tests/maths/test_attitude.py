@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from support import forward
 
@@ -16,6 +16,7 @@ from app.maths.angles import wrap_180
 from app.maths.attitude import (
     MAX_GAIN,
     MIN_PROJECTION,
+    PROJECTION_AGREEMENT,
     AttitudeError,
     ReadingError,
     attitude_from,
@@ -32,6 +33,12 @@ def _inputs(psi: float, theta: float, phi: float, lat: float) -> tuple[float, fl
     return a_x, a_y, forward.eps_n_deg(psi, theta, phi, lat)
 
 
+def _seen_projection(psi: float, theta: float, phi: float, lat: float) -> float:
+    """|ω_XY|/Ω_E at the true position: what the series' ДУС amplitude (times its scale) shows."""
+    omega = forward.earth_rate_body(psi, theta, phi, lat)
+    return float(math.hypot(omega[0], omega[1]))
+
+
 def _same_azimuth(a: float, b: float, tol: float = 1e-6) -> bool:
     return abs(wrap_180(a - b)) < tol
 
@@ -46,9 +53,13 @@ stand_range = {
 
 @settings(max_examples=400, deadline=None)
 @given(**stand_range)
+@example(psi=0.0, theta=27.0, phi=0.0, lat=-64.0)
 def test_round_trip_over_the_stand_range(psi: float, theta: float, phi: float, lat: float) -> None:
     """Solved wherever the forward model says the answer is unique and well-conditioned; refused,
-    naming both roots, wherever both roots satisfy the inequality; either in the margins between."""
+    naming both roots, wherever both roots satisfy the inequality; either in the margins between.
+    The solver is given the projection the series' ДУС amplitude shows, as stage 3 gives it: without
+    it a true root of tiny projection cannot be told from the other (Ψ = 0°, Θ = 27°, Φ = 0° at
+    φ0 = −64°: 0.017·Ω_E against the other root's 0.9·Ω_E)."""
     a_x, a_y, eps = _inputs(psi, theta, phi, lat)
     roots = forward.azimuth_roots(theta, phi, eps, lat)
     true_root = [r for r in roots if _same_azimuth(r[0], psi, 1e-5)]
@@ -62,7 +73,7 @@ def test_round_trip_over_the_stand_range(psi: float, theta: float, phi: float, l
         and true_root[0][1] > MIN_PROJECTION * 1.05
     )
     try:
-        result = attitude_from(a_x, a_y, eps, lat, G)
+        result = attitude_from(a_x, a_y, eps, lat, G, measured_projection=_seen_projection(psi, theta, phi, lat))
     except AttitudeError as error:
         assert not clearly_unique, f"refused a unique, well-conditioned case: {error}"
         if error.candidates_deg:
@@ -74,6 +85,45 @@ def test_round_trip_over_the_stand_range(psi: float, theta: float, phi: float, l
     assert result.theta_deg == pytest.approx(theta, abs=1e-9)
     assert result.phi_deg == pytest.approx(phi, abs=1e-9)
     assert 0.0 <= result.psi_deg < 360.0
+
+
+def test_a_true_root_of_tiny_projection_is_refused_by_the_amplitude_not_mistaken() -> None:
+    """The case hypothesis found: the true position sees 0.017·Ω_E, the other root would see 0.9·Ω_E.
+    The equations alone give the other root, 180° off; the amplitude the series saw refuses it."""
+    psi, theta, phi, lat = 0.0, 27.0, 0.0, -64.0
+    a_x, a_y, eps = _inputs(psi, theta, phi, lat)
+    seen = _seen_projection(psi, theta, phi, lat)
+    assert seen == pytest.approx(0.0167, abs=1e-3)
+    blind = attitude_from(a_x, a_y, eps, lat, G)
+    assert _same_azimuth(blind.psi_deg, 180.0, 1e-6), "what the equations alone give"
+    with pytest.raises(AttitudeError, match=r"ДУС amplitude shows .* only 0\.01\d\d·Ω_E .* below the threshold"):
+        attitude_from(a_x, a_y, eps, lat, G, measured_projection=seen)
+
+
+def test_the_measured_projection_at_the_threshold_both_ways() -> None:
+    """At level the projection is cos φ0: at φ0 = arccos(0.05) it sits on the threshold. Exactly at it
+    the solution stands; a hair below, the amplitude refuses it."""
+    lat = math.degrees(math.acos(MIN_PROJECTION))
+    eps = forward.eps_n_deg(30.0, 0.0, 0.0, lat)
+    at = azimuth_from(0.0, 0.0, eps, lat, measured_projection=MIN_PROJECTION)
+    assert _same_azimuth(at.psi_deg, 30.0, 1e-9)
+    with pytest.raises(AttitudeError, match="ДУС amplitude shows"):
+        azimuth_from(0.0, 0.0, eps, lat, measured_projection=MIN_PROJECTION * (1 - 1e-9))
+
+
+def test_a_projection_the_root_disagrees_with_is_refused_at_the_stated_agreement() -> None:
+    """At level, φ0 = 55.75°: the root's projection is cos φ0 = 0.5628. The amplitude may differ from it
+    by PROJECTION_AGREEMENT of itself and no more."""
+    lat = 55.75
+    eps = forward.eps_n_deg(100.0, 0.0, 0.0, lat)
+    true = math.cos(math.radians(lat))
+    within = true / (1.0 + PROJECTION_AGREEMENT) * (1 + 1e-9)
+    assert _same_azimuth(azimuth_from(0.0, 0.0, eps, lat, measured_projection=within).psi_deg, 100.0, 1e-9)
+    beyond = true / (1.0 + PROJECTION_AGREEMENT) * (1 - 1e-6)
+    with pytest.raises(AttitudeError, match="implies an Earth-rate projection of 0.5628·Ω_E, but the ДУС amplitude"):
+        azimuth_from(0.0, 0.0, eps, lat, measured_projection=beyond)
+    with pytest.raises(ValueError, match="must be a finite number"):
+        azimuth_from(0.0, 0.0, eps, lat, measured_projection=-0.1)
 
 
 @settings(max_examples=300, deadline=None)
