@@ -22,6 +22,8 @@ from app.errors import NpoError
 from app.procedures.check import calibration_fields
 from app.procedures.loader import load
 from app.procedures.model import Procedure
+from app.procedures.nodes import ProcedureError
+from app.procedures.stand_limits import stand_limit_problems
 from app.station import Instruments, Station, open_instruments
 from app.storage.store import InstrumentInfo, RunInfo, Store
 from drivers.errors import DriverError
@@ -122,6 +124,9 @@ class Session:
         """Check the device's calibration where the procedure takes it (`CalibrationRefused` before
         anything is recorded), open the instruments, record the run and its warnings; the run id to `run`."""
         site = self.bench.station.site
+        limits = stand_limit_problems(procedure, parameters_of(procedure, parameters))
+        if limits:
+            raise ProcedureError(limits)
         calibration = self._calibration(procedure, device, parameters)
         names = all_instruments(procedure)
         self.bench.open(names)

@@ -8,12 +8,13 @@ from typing import Any
 
 import yaml
 
-from app.engine.plan import PlanTooLong, expand
+from app.engine.plan import PlanTooLong
 from app.errors import NpoError
 from app.procedures import fields as f
 from app.procedures.check import check
 from app.procedures.model import Parameter, Procedure, Step, Text
 from app.procedures.nodes import Problems, ProcedureError, items, kind_name, mapping_document, read_text, scalar, where
+from app.procedures.stand_limits import stand_limit_problems
 from app.steps.registry import KINDS
 
 SCHEMA = "npo-procedure/1"
@@ -163,10 +164,13 @@ def load(path: str | Path, text: str | None = None) -> Procedure:
             children[step.id] = load(child_path)
     procedure = Procedure(**{**procedure.__dict__, "children": children})
     check(procedure)
+    defaults = {name: parameter.default for name, parameter in procedure.parameters.items()}
     try:
-        expand(procedure, {name: parameter.default for name, parameter in procedure.parameters.items()})
+        problems = stand_limit_problems(procedure, defaults)
     except PlanTooLong as error:
         raise ProcedureError([(error.where, error.detail)]) from None
     except NpoError:
-        pass  # a plan that the defaults cannot make is reported by the run that is given its parameters
+        problems = []  # a plan that the defaults cannot make is reported by the run that is given its parameters
+    if problems:
+        raise ProcedureError(problems)
     return procedure

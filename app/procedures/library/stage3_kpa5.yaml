@@ -32,6 +32,10 @@ parameters:
     title:
       ru: "Номинальный масштаб акселерометров K_a (только без калибровки, по решению оператора)"
       en: "Nominal accelerometer scale K_a (only without a calibration, on the operator's override)"
+  tilt_limit_deg:
+    value: 20
+    unit: deg
+    title: {ru: "Предел наклона Θ, Φ по методике", en: "The method's tilt limit of Θ, Φ"}
   psi_tolerance_deg: {value: 0.5, unit: deg, title: {ru: "Допуск по Ψ", en: "Ψ tolerance"}}
   tilt_tolerance_deg: {value: 0.2, unit: deg, title: {ru: "Допуск по Θ, Φ", en: "Θ, Φ tolerance"}}
 steps:
