@@ -29,6 +29,10 @@ from app.maths.uncertainty import (
 )
 from app.station import Station
 
+COVERAGE: Literal["student"] = "student"
+"""The protocols' coverage factor: k = t_p(ν_eff) at p = 95.45 % (GUM G.3, G.4), never a fixed 2 — with
+two εN pairs ν = 1 and k is about 14."""
+
 
 @dataclass(frozen=True)
 class StationInputs:
@@ -101,7 +105,12 @@ def stage3_budget(
             if eps_u_deg is None or eps_pairs is None or gain is None:
                 return None
             return budget_for_stage3_angle(
-                "psi", u_eps_n_deg=eps_u_deg, eps_n_pairs=eps_pairs, psi_gain=gain, vernier_arcmin=vernier
+                "psi",
+                u_eps_n_deg=eps_u_deg,
+                eps_n_pairs=eps_pairs,
+                psi_gain=gain,
+                vernier_arcmin=vernier,
+                k=COVERAGE,
             )
         if x is None or y is None or k_a_v_per_ms2 is None or g_ms2 is None:
             return None
@@ -112,6 +121,7 @@ def stage3_budget(
             voltmeter=inputs.voltmeter,
             vernier_arcmin=vernier,
             extra=_reading_terms(angle, x, y, k_a_v_per_ms2, g_ms2),
+            k=COVERAGE,
         )
     except ValueError:
         return None
@@ -131,6 +141,7 @@ def stage2_series_budget(
             inputs.gyro_accuracy_arcsec or 0.0,
             harmonic_readings=harmonic_readings,
             gyro_distribution=inputs.gyro_distribution,
+            k=COVERAGE,
         )
     except ValueError:
         return None
@@ -162,6 +173,7 @@ def stage2_mean_budget(
             repeat_std,
             harmonic_readings=harmonic_readings,
             gyro_distribution=inputs.gyro_distribution,
+            k=COVERAGE,
         )
     except ValueError:
         return None

@@ -108,7 +108,7 @@ _LABELS: dict[str, dict[str, str]] = {
         "verticality": "Отклонение оси от вертикали",
         "error": "Погрешность",
         "error_short": "Δ",
-        "expanded_u": "U (k = 2)",
+        "expanded_u": "U (k = t_p(ν_eff), p = 95,45 %)",
         "conditions": "По условиям опыта",
         "mean_error": "Средняя погрешность",
         "std_repeats": "СКО по повторениям",
@@ -134,8 +134,11 @@ _LABELS: dict[str, dict[str, str]] = {
             "Неопределённость оценена по Руководству ISO/IEC Guide 98-3 (GUM). Стандартные неопределённости "
             "по типу A получены из разброса наблюдений (серии εN, повторения, отсчёты вольтметров), по типу B — "
             "из паспортных пределов: нониусы стенда КПА-5 (равномерное распределение), заявленная точность "
-            "гирокомпаса из файла стенда (равномерное распределение), погрешность вольтметров. "
-            "Расширенная неопределённость U = k·u_c при k = 2 (уровень доверия около 95 %). "
+            "гирокомпаса из файла стенда (равномерное или нормальное распределение — как её указывает свидетельство), "
+            "погрешность вольтметров. Расширенная неопределённость U = k·u_c, где k = t_p(ν_eff) — коэффициент "
+            "Стьюдента для вероятности охвата p = 95,45 % при эффективном числе степеней свободы ν_eff по формуле "
+            "Уэлча–Саттеруэйта (GUM G.3, G.4), а не постоянное 2: так, при двух парах εN ν = 1 и k ≈ 14. "
+            "Калибровки этапа 1 приведены с k = 2. "
             "Ниже — бюджеты для наибольшей U каждой величины; U в таблицах результатов получены по той же модели."
         ),
         "budget_of": "Бюджет неопределённости",
@@ -308,7 +311,7 @@ _LABELS: dict[str, dict[str, str]] = {
         "verticality": "Deviation of the axis from the vertical",
         "error": "Error",
         "error_short": "Δ",
-        "expanded_u": "U (k = 2)",
+        "expanded_u": "U (k = t_p(ν_eff), p = 95.45 %)",
         "conditions": "Per test condition",
         "mean_error": "Mean error",
         "std_repeats": "Std over repeats",
@@ -334,8 +337,11 @@ _LABELS: dict[str, dict[str, str]] = {
             "The uncertainty is evaluated after ISO/IEC Guide 98-3 (GUM). Type A standard uncertainties come "
             "from the dispersion of observations (the εN series, the repeats, the voltmeter readings), type B "
             "from stated limits: the KPA-5 stand verniers (rectangular), the gyrocompass accuracy stated in the "
-            "station file (rectangular), the voltmeters' accuracy. The expanded uncertainty is U = k·u_c with "
-            "k = 2 (a coverage of about 95 %). The budgets below are those of the largest U of each quantity; "
+            "station file (rectangular or normal, as its certificate states it), the voltmeters' accuracy. The "
+            "expanded uncertainty is U = k·u_c with k = t_p(ν_eff), Student's factor for a coverage probability "
+            "p = 95.45 % at the effective degrees of freedom ν_eff of the Welch–Satterthwaite formula (GUM G.3, "
+            "G.4), not a fixed 2: with two εN pairs ν = 1 and k is about 14. The stage-1 calibrations are given "
+            "with k = 2. The budgets below are those of the largest U of each quantity; "
             "the U in the results tables follow the same model."
         ),
         "budget_of": "Uncertainty budget",

@@ -10,6 +10,7 @@ from support.engine_support import start
 from support.sim_campaign import Campaign, copy_db
 
 from app.errors import NpoError
+from app.maths.uncertainty import coverage_factor
 from app.procedures.loader import load
 from app.reports import registry
 from app.reports.budgets import Reading, StationInputs, stage2_mean_budget, stage2_series_budget, stage3_budget
@@ -27,9 +28,12 @@ def test_stage2_series_budget_by_hand() -> None:
     u_gyro = 10.0 / 3600.0 / math.sqrt(3.0)
     assert budget.row("gyrocompass").u == pytest.approx(0.0016038, abs=1e-7)
     assert budget.combined_u == pytest.approx(math.sqrt(0.01**2 + u_gyro**2))
-    assert budget.expanded_u == pytest.approx(0.0202556, abs=1e-7)
-    # ν_eff = u_c⁴ / (0.01⁴/3): the gyrocompass's ν is infinite.
+    # ν_eff = u_c⁴ / (0.01⁴/3) = 3·(1.02572)² = 3.156 (the gyrocompass's ν is infinite) → 3, and the
+    # protocol's k is t_95.45(3) = 3.31 (GUM table G.2), not 2: U = 3.3068 × 0.0101278° = 0.033491°.
     assert budget.dof_eff == pytest.approx(budget.combined_u**4 / (0.01**4 / 3.0))
+    assert budget.dof_eff == pytest.approx(3.156, abs=1e-3)
+    assert budget.k == pytest.approx(3.31, abs=0.005)
+    assert budget.expanded_u == pytest.approx(0.033491, abs=2e-6)
 
 
 def test_the_gyrocompass_enters_as_its_certificate_states_it(tmp_path) -> None:
@@ -61,7 +65,12 @@ def test_stage2_mean_budget_by_hand() -> None:
     assert budget.row("series_dispersion").u == pytest.approx(0.005)
     assert budget.row("repeatability").u == pytest.approx(0.01)
     u_gyro = 10.0 / 3600.0 / math.sqrt(3.0)
-    assert budget.expanded_u == pytest.approx(2.0 * math.sqrt(0.005**2 + 0.01**2 + u_gyro**2))
+    u_c = math.sqrt(0.005**2 + 0.01**2 + u_gyro**2)
+    # ν_eff = u_c⁴/(0.005⁴/3 + 0.01⁴/1) = 1.6275e-8/1.0208e-8 = 1.594 → 1: two repeats leave one degree
+    # of freedom, and k = t_95.45(1) = 13.97 (table G.2)
+    assert budget.dof_eff == pytest.approx(u_c**4 / (0.005**4 / 3 + 0.01**4), rel=1e-9)
+    assert budget.k == pytest.approx(13.97, abs=0.005)
+    assert budget.expanded_u == pytest.approx(budget.k * u_c)
 
 
 def test_stage3_psi_budget_by_hand() -> None:
@@ -69,7 +78,9 @@ def test_stage3_psi_budget_by_hand() -> None:
     budget = stage3_budget("psi", INPUTS, eps_u_deg=0.02, eps_pairs=4, gain=1.5)
     assert budget is not None
     assert budget.combined_u == pytest.approx(math.sqrt(0.05**2 / 3.0 + 0.03**2))
-    assert budget.expanded_u == pytest.approx(0.0832666, abs=1e-7)
+    # ν_eff = 0.0416333⁴/(0.03⁴/3) = 11.13 → 11, k = t_95.45(11) = 2.25 (table G.2): U = 0.093877°
+    assert budget.k == pytest.approx(2.25, abs=0.005)
+    assert budget.expanded_u == pytest.approx(0.0938774, abs=1e-6)
     assert stage3_budget("psi", INPUTS, eps_u_deg=0.02, eps_pairs=1, gain=1.5) is None  # no dispersion from 1 pair
 
 
@@ -94,13 +105,22 @@ def test_the_protocol_prints_the_budget_of_the_stored_values(sim_campaign: Campa
         run = sim_campaign.ids["stage2"]
         record = registry.issue(store, [run], dt.date(2026, 1, 2))
         series = build(store, record).parts[0].data.series[0]
-        u = store.conn.execute(
-            "SELECT m.value FROM measurements m JOIN steps s ON s.id = m.step_id "
-            "WHERE s.run_id = ? AND s.path = 'conditions[1].series' AND m.name = 'eps_n.u_deg'",
-            (run,),
-        ).fetchone()[0]
+        stored = {
+            r["name"]: r["value"] if r["value"] is not None else r["text"]
+            for r in store.conn.execute(
+                "SELECT m.name, m.value, m.text FROM measurements m JOIN steps s ON s.id = m.step_id "
+                "WHERE s.run_id = ? AND s.path = 'conditions[1].series'",
+                (run,),
+            )
+        }
+    u = stored["eps_n.u_deg"]
     u_gyro = 10.0 / 3600.0  # the simulator's station states σ = 10″, normal, and draws its errors so
-    assert series.expanded_u_deg == pytest.approx(2.0 * math.sqrt(u**2 + u_gyro**2))
+    u_c = math.sqrt(u**2 + u_gyro**2)
+    # the εN row's ν: the comparator's pairs − 1, or the harmonic fit's readings − 6; the gyrocompass's ∞
+    harmonic = stored["eps_n.estimator"] == "harmonic"
+    nu = stored["eps_n.harmonic_samples"] - 6 if harmonic else stored["eps_n.pairs"] - 1
+    assert series.expanded_u_deg == pytest.approx(coverage_factor(u_c**4 / (u**4 / nu)) * u_c)
+    assert series.expanded_u_deg > 2.0 * u_c
 
 
 def test_numbers_are_per_year_and_stable(sim_campaign: Campaign, tmp_path) -> None:

@@ -1,5 +1,5 @@
 """Stage 2 (εN series): per series the conditions, εN, the dispersion of its per-pair values, Ψ, the
-reference azimuth and the error with U (k = 2); per condition the mean, the standard deviation over
+reference azimuth and the error with U (k = t_p(ν_eff)); per condition the mean, the standard deviation over
 the repeats and the worst error.
 
 The conditions are the loop variables of ``conditions[k]`` (speed, delay, noise, repeat), re-derived

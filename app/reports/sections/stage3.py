@@ -1,4 +1,4 @@
-"""Stage 3 (KPA-5 stand): per position the set and computed Ψ, Θ, Φ, their errors with U (k = 2) and
+"""Stage 3 (KPA-5 stand): per position the set and computed Ψ, Θ, Φ, their errors with U (k = t_p(ν_eff)) and
 the verdicts; per angle the mean, RMS and worst error; the summary verdict.
 
 The names are those of app/procedures/library/stage3_kpa5.yaml (`Stage3Section.reads`): ``set.*`` (the stand as set, read on its
