@@ -8,10 +8,10 @@ import sys
 from collections.abc import Sequence
 
 from app import __version__
-from app.cli import bench, calc, db, demo, history, keys, report, run, serve, sim, study, uncertainty, users
+from app.cli import bench, calc, db, demo, history, keys, report, run, serve, sim, study, sync, uncertainty, users
 from app.errors import NpoError
 
-COMMAND_MODULES = (calc, run, bench, sim, demo, serve, users, keys, report, history, study, uncertainty, db)
+COMMAND_MODULES = (calc, run, bench, sim, demo, serve, users, keys, report, history, study, uncertainty, db, sync)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -20,7 +20,8 @@ from app.reports.sections.registry import load_reported
 from app.session import Bench, Session, resumable, trims
 from app.simulator import simulated_operator, simulator_process
 from app.station import load_station, named
-from app.storage.connection import database_location, shown
+from app.storage.connection import database_location, is_server, shown
+from app.storage.journal import JournaledStore, default_journal
 from app.storage.store import Store, count_states
 from drivers.operator import TerminalOperator
 
@@ -35,6 +36,12 @@ def _add_bench(parser: argparse.ArgumentParser, required: bool) -> None:
     parser.add_argument("--lang", choices=("ru", "en"), help="language of the operator texts")
     parser.add_argument("--seed", type=int, default=1, help="with --sim: the simulator's seed")
     add_station_id(parser)
+    parser.add_argument(
+        "--journal",
+        metavar="FILE",
+        help="with --db URL: the station's journal, where results are committed first and held while the "
+        "server cannot be reached (default: npo-journal-STATION_ID.sqlite beside the station file)",
+    )
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -147,6 +154,34 @@ def _summary(store: Store, run_id: int) -> None:
     if failed:
         print("  not passed: " + ", ".join(failed[:10]) + (" …" if len(failed) > 10 else ""))
     print(f"  results: {shown(store.path)} (npo runs show {run_id} --db {shown(store.path)})")
+    if isinstance(store, JournaledStore):
+        on_server = store.server_run_id(run_id)
+        print(
+            f"  on the server {shown(store.server)}: run {on_server}"
+            if on_server is not None
+            else f"  not yet on the server {shown(store.server)}: held in the journal (npo sync)"
+        )
+
+
+def results_store(args: argparse.Namespace) -> Store:
+    """The results database; a lab server's through the station's journal (store and forward)."""
+    location = database_location(args.db)
+    if not is_server(location):
+        return Store(location)
+    station = named(load_station(args.station), args.station_id) if args.station else None
+    station_id = station.station_id if station is not None else args.station_id
+    if station_id is None:
+        raise NpoError(
+            "a station writing to a lab server needs a name: station_id: in its station file, or --station-id NAME"
+        )
+    journal = (
+        Path(args.journal) if args.journal else default_journal(station.source if station else "", station_id, args.sim)
+    )
+    return JournaledStore(journal, str(location), station_id, report=_say)
+
+
+def _say(message: str) -> None:
+    print(f"npo: {message}", file=sys.stderr, flush=True)
 
 
 def _exit_status(status: str) -> int:
@@ -156,7 +191,7 @@ def _exit_status(status: str) -> int:
 def _run(args: argparse.Namespace) -> int:
     procedure = load_reported(procedure_path(args.procedure))
     overrides = _overrides(args.param, procedure)
-    with Store(database_location(args.db)) as store, bench_for(args, procedure) as bench:
+    with results_store(args) as store, bench_for(args, procedure) as bench:
         session = Session(
             store, bench, listener=TerminalProgress(quiet=args.quiet), calibration_override=args.calibration_override
         )
@@ -168,7 +203,7 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _resume(args: argparse.Namespace) -> int:
-    with Store(database_location(args.db)) as store:
+    with results_store(args) as store:
         procedure = resumable(store, args.run_id)
         with bench_for(args, procedure) as bench:
             session = Session(store, bench, listener=TerminalProgress(quiet=args.quiet))

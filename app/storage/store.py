@@ -6,8 +6,10 @@ import hashlib
 import json
 import os
 import socket
-from collections.abc import Iterable, Sequence
-from contextlib import AbstractContextManager
+import threading
+import uuid
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
@@ -94,6 +96,8 @@ class RunInfo:
     parent_run_id: int | None = None
     station_id: str | None = None
     """The station's name in the laboratory; None: an unnamed station."""
+    run_uuid: str | None = None
+    """The run's lab-wide identity; None: a new one."""
     calibration_run_id: int | None = None
     """The stage-1 run whose calibration this run converts its voltages with (app.calibration_chain)."""
     calibration_override: str | None = None
@@ -140,10 +144,15 @@ class StationBusy(NpoError):
 class Store:
     """One results database. Writes are explicit transactions; readers may run beside a writer."""
 
+    clock: Callable[[], str] = staticmethod(now_iso)
+    """What the write methods stamp their records with: now, or (forwarding a journal) when the
+    station wrote the record."""
+
     def __init__(self, path: str | Path, *, create: bool = True) -> None:
         self.path: Path | str = path if is_server(path) else Path(path)
         """A SQLite file, or a lab server's ``postgresql://`` URL; `shown` prints it without a password."""
         self.conn = connect(self.path, create=create)
+        self._writer: int | None = None
 
     def close(self) -> None:
         self.conn.close()
@@ -154,9 +163,18 @@ class Store:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def write(self) -> AbstractContextManager[Connection]:
+    @contextmanager
+    def write(self) -> Iterator[Connection]:
         """One explicit transaction on this database (see `app.storage.connection.transaction`)."""
-        return transaction(self.conn, self.path)
+        if self._writer == threading.get_ident():  # a write inside another: one transaction for both
+            yield self.conn
+            return
+        with transaction(self.conn, self.path) as conn:
+            self._writer = threading.get_ident()
+            try:
+                yield conn
+            finally:
+                self._writer = None
 
     def _ensure(self, conn: Connection, table: str, values: dict[str, Any]) -> int:
         where = " AND ".join(f"{k} IS NOT DISTINCT FROM ?" for k in values)
@@ -201,8 +219,8 @@ class Store:
                 conn,
                 "INSERT INTO runs (procedure_id, device_id, site_id, parent_run_id, procedure_path, operator, station, "
                 "station_text, latitude_deg, g_ms2, parameters_json, software_version, lang, started, "
-                "status, pid, host, station_id, calibration_run_id, calibration_override) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, 'running', ?, ?, ?, ?, ?)",
+                "status, pid, host, station_id, calibration_run_id, calibration_override, run_uuid) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, 'running', ?, ?, ?, ?, ?, ?)",
                 (
                     procedure_id,
                     device_id,
@@ -217,12 +235,13 @@ class Store:
                     json.dumps(info.parameters, ensure_ascii=False, sort_keys=True),
                     info.software_version,
                     info.lang,
-                    now_iso(),
+                    self.clock(),
                     os.getpid(),
                     socket.gethostname(),
                     info.station_id,
                     info.calibration_run_id,
                     info.calibration_override,
+                    info.run_uuid or str(uuid.uuid4()),
                 ),
             )
             for instrument in instruments:
@@ -272,14 +291,14 @@ class Store:
             raise ValueError(f"unknown run status {status!r}")
         with self.write() as conn:
             conn.execute(
-                "UPDATE runs SET status = ?, finished = ?, pid = NULL WHERE id = ?", (status, now_iso(), run_id)
+                "UPDATE runs SET status = ?, finished = ?, pid = NULL WHERE id = ?", (status, self.clock(), run_id)
             )
 
     def log(self, run_id: int, kind: str, message: str, step_id: int | None = None) -> None:
         with self.write() as conn:
             conn.execute(
                 "INSERT INTO run_log (run_id, step_id, kind, message, at) VALUES (?, ?, ?, ?, ?)",
-                (run_id, step_id, kind, message, now_iso()),
+                (run_id, step_id, kind, message, self.clock()),
             )
 
     def run_status(self, row: Row) -> str:
@@ -321,7 +340,7 @@ class Store:
                 conn,
                 "INSERT INTO steps (run_id, path, kind, attempt, state, started, finished, note, error) "
                 "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                (run_id, path, kind, attempt, record.state, started, now_iso(), record.note, record.error),
+                (run_id, path, kind, attempt, record.state, started, self.clock(), record.note, record.error),
             )
             if record.measurements:
                 conn.executemany(
@@ -355,7 +374,7 @@ class Store:
                             c.value,
                             c.unit,
                             c.uncertainty,
-                            now_iso(),
+                            self.clock(),
                         )
                         for c in record.calibrations
                     ],
@@ -363,7 +382,7 @@ class Store:
             if record.log:
                 conn.executemany(
                     "INSERT INTO run_log (run_id, step_id, kind, message, at) VALUES (?, ?, ?, ?, ?)",
-                    [(run_id, step_id, kind, message, now_iso()) for kind, message in record.log],
+                    [(run_id, step_id, kind, message, self.clock()) for kind, message in record.log],
                 )
         return step_id
 
@@ -499,6 +518,7 @@ class Store:
             "finished": row["finished"],
             "station": row["station"],
             "station_id": row["station_id"],
+            "run_uuid": row["run_uuid"],
             "site": row["site_name"],
             "latitude_deg": row["latitude_deg"],
             "height_m": row["height_m"],

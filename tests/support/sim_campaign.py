@@ -13,7 +13,7 @@ from __future__ import annotations
 import datetime as dt
 import re
 import sqlite3
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -121,6 +121,7 @@ def stage_run(
     seed: int,
     parameters: dict[str, Any] | None = None,
     calibration_override: str | None = None,
+    listener: Callable[[RunEvent], None] | None = None,
 ) -> int:
     """One shipped procedure run on a simulator of its own, as `npo run NAME --sim --operator-sim`
     (stage 3 with no stage 1 before it needs ``calibration_override``, its reason)."""
@@ -129,7 +130,7 @@ def stage_run(
         station_file = folder / f"station-{seed}.yaml"
         station_file.write_text(station_text(simulator), encoding="utf-8")
         bench = Bench(load_station(station_file), simulator.simulated_operator(), "ru")
-        session = Session(store, bench, calibration_override=calibration_override)
+        session = Session(store, bench, listener=listener, calibration_override=calibration_override)
         try:
             run_id = session.start(procedure, device, OPERATOR, parameters)
             session.run(procedure, run_id)

@@ -1,0 +1,377 @@
+"""Store and forward: a station writing to a lab's server commits every write first to a journal of its
+own (a SQLite file), and forwards the journal to the server in order, so that a run goes on when the
+network or the server does not, and nothing is lost or stored twice.
+
+The journal is a results database of the station's runs (the engine reads its run back from it) with,
+in the same file, one record per write (`journal.sql`), written in the write's own transaction. Each
+record has a lab-wide identity, (station id, run UUID, number within the run); the server applies a
+record and stores its receipt (``journal_receipts``) in one transaction, so a record sent again, after
+an answer lost on the way, is recognised and applied once. The journal's ids (runs, steps) are its
+own; a forwarded record learns the server's, which the records after it are translated with. Times
+are the station's: a step forwarded an hour late keeps the time it finished.
+
+`Forwarder` forwards in a thread of its own, as soon as a record is written and, while the server
+cannot be reached, every `RETRY_S`; `npo sync` forwards what a station left held.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import sqlite3
+import threading
+import uuid
+from collections.abc import Callable, Iterable
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from app.errors import NpoError
+from app.storage.connection import Connection, StorageError, connect, shown
+from app.storage.store import (
+    Calibration,
+    InstrumentInfo,
+    Measurement,
+    RunInfo,
+    StepRecord,
+    Store,
+    now_iso,
+)
+
+RETRY_S = 2.0
+"""How often a station tries the server again while its results are held."""
+Report = Callable[[str], None]
+
+
+def journal_schema() -> str:
+    return (resources.files("app.storage") / "journal.sql").read_text(encoding="utf-8")
+
+
+def default_journal(station_source: str, station_id: str, simulated: bool) -> Path:
+    """Beside the station file; a simulator's station file is temporary: then the current folder."""
+    folder = Path.cwd() if simulated else Path(station_source).resolve().parent
+    return folder / f"npo-journal-{station_id}.sqlite"
+
+
+class JournaledStore(Store):
+    """The station's store when its results go to a server: reads and writes the journal, and every
+    write is also a record the `Forwarder` takes to the server."""
+
+    def __init__(self, journal: str | Path, server: str, station_id: str, report: Report | None = None) -> None:
+        super().__init__(Path(journal))
+        assert isinstance(self.conn, sqlite3.Connection), "a journal is a SQLite file"
+        self.conn.executescript(journal_schema())
+        self.server = server
+        self.station_id = station_id
+        self.forwarder = Forwarder(Path(journal), server, report)
+
+    def close(self) -> None:
+        try:
+            self.forwarder.close()
+        finally:
+            super().close()
+
+    def _record(
+        self, conn: Connection, operation: str, run_id: int, payload: dict[str, Any], at: str, local_id: int | None
+    ) -> None:
+        run_uuid = conn.execute("SELECT run_uuid FROM runs WHERE id = ?", (run_id,)).fetchone()[0]
+        number = conn.execute(
+            "SELECT COALESCE(MAX(run_seq), 0) + 1 FROM journal WHERE run_uuid = ?", (run_uuid,)
+        ).fetchone()[0]
+        conn.execute(
+            "INSERT INTO journal (station_id, run_uuid, run_seq, operation, payload, at, local_id) "
+            "VALUES (?, ?, ?, ?, ?, ?, ?)",
+            (self.station_id, run_uuid, number, operation, json.dumps(payload, ensure_ascii=False), at, local_id),
+        )
+
+    def _journaled(
+        self, operation: str, run_of: Callable[[Any], int], write: Callable[[], Any], payload: dict[str, Any]
+    ) -> Any:
+        """``write`` on the journal and its record, in one transaction stamped with one time."""
+        at = now_iso()
+        self.clock = lambda: at
+        try:
+            with self.write() as conn:
+                result = write()
+                local_id = result if isinstance(result, int) else None
+                self._record(conn, operation, run_of(result), payload, at, local_id)
+        finally:
+            del self.clock
+        self.forwarder.kick()
+        return result
+
+    def create_run(self, info: RunInfo, instruments: Iterable[InstrumentInfo]) -> int:
+        info = dataclasses.replace(info, station_id=self.station_id, run_uuid=info.run_uuid or str(uuid.uuid4()))
+        listed = list(instruments)
+        payload = {"info": dataclasses.asdict(info), "instruments": [dataclasses.asdict(i) for i in listed]}
+        return int(
+            self._journaled(
+                "create_run",
+                lambda run_id: run_id,
+                lambda: super(JournaledStore, self).create_run(info, listed),
+                payload,
+            )
+        )
+
+    def claim_run(self, run_id: int) -> None:
+        self._journaled(
+            "claim_run", lambda _: run_id, lambda: super(JournaledStore, self).claim_run(run_id), {"run": run_id}
+        )
+
+    def finish_run(self, run_id: int, status: str) -> None:
+        self._journaled(
+            "finish_run",
+            lambda _: run_id,
+            lambda: super(JournaledStore, self).finish_run(run_id, status),
+            {"run": run_id, "status": status},
+        )
+
+    def log(self, run_id: int, kind: str, message: str, step_id: int | None = None) -> None:
+        self._journaled(
+            "log",
+            lambda _: run_id,
+            lambda: super(JournaledStore, self).log(run_id, kind, message, step_id),
+            {"run": run_id, "kind": kind, "message": message, "step": step_id},
+        )
+
+    def record_step(
+        self, run_id: int, path: str, kind: str, attempt: int, started: str, record: StepRecord, device_serial: str
+    ) -> int:
+        payload = {
+            "run": run_id,
+            "path": path,
+            "kind": kind,
+            "attempt": attempt,
+            "started": started,
+            "record": dataclasses.asdict(record),
+            "device_serial": device_serial,
+        }
+        return int(
+            self._journaled(
+                "record_step",
+                lambda _: run_id,
+                lambda: super(JournaledStore, self).record_step(
+                    run_id, path, kind, attempt, started, record, device_serial
+                ),
+                payload,
+            )
+        )
+
+    def server_run_id(self, run_id: int) -> int | None:
+        """The run's id on the server, once its creation is forwarded."""
+        row = self.conn.execute(
+            "SELECT server_id FROM journal WHERE operation = 'create_run' AND local_id = ?", (run_id,)
+        ).fetchone()
+        return None if row is None or row[0] is None else int(row[0])
+
+
+JOURNALED = ("create_run", "claim_run", "finish_run", "log", "record_step")
+"""Every write method of `Store` the engine uses: `JournaledStore` journals each."""
+
+
+def _step_record(data: dict[str, Any]) -> StepRecord:
+    return StepRecord(
+        state=data["state"],
+        note=data["note"],
+        error=data["error"],
+        measurements=[Measurement(**m) for m in data["measurements"]],
+        readings={channel: list(values) for channel, values in data["readings"].items()},
+        events=[(e[0], e[1], e[2]) for e in data["events"]],
+        calibrations=[Calibration(**c) for c in data["calibrations"]],
+        log=[(kind, message) for kind, message in data["log"]],
+    )
+
+
+class Backlog:
+    """What a journal holds that the server does not have yet."""
+
+    def __init__(self, journal: Connection) -> None:
+        self.journal = journal
+
+    def count(self) -> int:
+        return int(self.journal.execute("SELECT COUNT(*) FROM journal WHERE forwarded IS NULL").fetchone()[0])
+
+    def by_run(self) -> list[tuple[str, str, int]]:
+        """(station id, run UUID, records held) of each run with records held, in order."""
+        return [
+            (row[0], row[1], row[2])
+            for row in self.journal.execute(
+                "SELECT station_id, run_uuid, COUNT(*) FROM journal WHERE forwarded IS NULL "
+                "GROUP BY station_id, run_uuid ORDER BY MIN(seq)"
+            )
+        ]
+
+
+def forward(journal: Connection, server: Store, limit: int | None = None) -> int:
+    """Forward the held records in order (at most ``limit``); how many were forwarded. A server that
+    cannot be reached or refuses a record raises StorageError, the records from that one on held."""
+    done = 0
+    while limit is None or done < limit:
+        row = journal.execute(
+            "SELECT seq, station_id, run_uuid, run_seq, operation, payload, at FROM journal "
+            "WHERE forwarded IS NULL ORDER BY seq LIMIT 1"
+        ).fetchone()
+        if row is None:
+            break
+        server_id = _apply_once(journal, server, row)
+        journal.execute(
+            "UPDATE journal SET server_id = ?, forwarded = ? WHERE seq = ?", (server_id, now_iso(), row["seq"])
+        )
+        done += 1
+    return done
+
+
+def _apply_once(journal: Connection, server: Store, row: Any) -> int | None:
+    identity = (row["station_id"], row["run_uuid"], row["run_seq"])
+    server.clock = lambda: str(row["at"])
+    try:
+        with server.write() as conn:
+            receipt = conn.execute(
+                "SELECT result_id FROM journal_receipts WHERE station_id = ? AND run_uuid = ? AND seq = ?", identity
+            ).fetchone()
+            if receipt is not None:  # applied before; the answer was lost
+                return None if receipt[0] is None else int(receipt[0])
+            result = _apply(journal, server, row["operation"], json.loads(row["payload"]))
+            conn.execute(
+                "INSERT INTO journal_receipts (station_id, run_uuid, seq, operation, result_id, received) "
+                "VALUES (?, ?, ?, ?, ?, ?)",
+                (*identity, row["operation"], result, now_iso()),
+            )
+            return result
+    finally:
+        del server.clock
+
+
+def _server_id(journal: Connection, operation: str, local_id: int | None) -> int | None:
+    if local_id is None:
+        return None
+    row = journal.execute(
+        "SELECT server_id FROM journal WHERE operation = ? AND local_id = ? AND forwarded IS NOT NULL",
+        (operation, local_id),
+    ).fetchone()
+    if row is None:
+        raise StorageError(f"the journal's {operation} of {local_id} is not forwarded: the journal is out of order")
+    return int(row[0])
+
+
+def _apply(journal: Connection, server: Store, operation: str, payload: dict[str, Any]) -> int | None:
+    if operation == "create_run":
+        data = dict(payload["info"])
+        data["parent_run_id"] = _server_id(journal, "create_run", data["parent_run_id"])
+        return server.create_run(RunInfo(**data), [InstrumentInfo(**i) for i in payload["instruments"]])
+    run_id = _server_id(journal, "create_run", payload["run"])
+    assert run_id is not None
+    if operation == "claim_run":
+        server.claim_run(run_id)
+    elif operation == "finish_run":
+        server.finish_run(run_id, payload["status"])
+    elif operation == "log":
+        server.log(run_id, payload["kind"], payload["message"], _server_id(journal, "record_step", payload["step"]))
+    elif operation == "record_step":
+        return server.record_step(
+            run_id,
+            payload["path"],
+            payload["kind"],
+            payload["attempt"],
+            payload["started"],
+            _step_record(payload["record"]),
+            payload["device_serial"],
+        )
+    else:
+        raise StorageError(f"unknown journal record {operation!r}")
+    return None
+
+
+class Forwarder:
+    """Forwards a journal to the server in a thread, and says when results are held and when they
+    are through."""
+
+    def __init__(self, journal: Path, server: str, report: Report | None = None, retry_s: float = RETRY_S) -> None:
+        self.journal_path = journal
+        self.server_url = server
+        self.report = report or (lambda message: None)
+        self.retry_s = retry_s
+        self.held_because: str | None = None
+        self._wake = threading.Event()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._loop, name="npo-forwarder", daemon=True)
+        self._thread.start()
+
+    def kick(self) -> None:
+        self._wake.set()
+
+    def _loop(self) -> None:
+        journal = connect(self.journal_path)
+        server: Store | None = None
+        try:
+            while not self._stop.is_set():
+                self._wake.wait(self.retry_s if self.held_because else None)
+                self._wake.clear()
+                server = self._push(journal, server)
+        finally:
+            journal.close()
+            if server is not None:
+                server.close()
+
+    def _push(self, journal: Connection, server: Store | None) -> Store | None:
+        """One pass: forward what is held; the server's store to keep, None after a failure."""
+        try:
+            if server is None:
+                server = Store(self.server_url)
+            forwarded = forward(journal, server)
+        except NpoError as error:  # unreachable, or a record refused: held from that record on
+            if server is not None:
+                server.close()
+            self._held(journal, str(error))
+            return None
+        if self.held_because is not None:
+            self.held_because = None
+            self.report(f"the results server is back: {forwarded} records held in {self.journal_path} forwarded")
+        return server
+
+    def _held(self, journal: Connection, why: str) -> None:
+        if self.held_because is None:
+            self.report(
+                f"results held locally in {self.journal_path} ({Backlog(journal).count()} records), the server "
+                f"cannot take them: {why}; the run goes on, and they are forwarded when the server returns"
+            )
+        self.held_because = why
+
+    def close(self) -> None:
+        """Stop the thread after one last pass; say what is left held, and how to send it."""
+        self._stop.set()
+        self._wake.set()
+        self._thread.join()
+        journal = connect(self.journal_path)
+        try:
+            server = self._push(journal, None)
+            if server is not None:
+                server.close()
+            held = Backlog(journal).count()
+        finally:
+            journal.close()
+        if held:
+            self.report(
+                f"{held} records are held in {self.journal_path}: `npo sync --journal {self.journal_path} "
+                f"--db {shown(self.server_url)}` forwards them"
+            )
+
+
+def sync(journal: Path, server: str, report: Report) -> int:
+    """`npo sync`: show the backlog and push it; how many records are still held."""
+    if not journal.exists():
+        raise NpoError(f"{journal}: no such journal")
+    conn = connect(journal)
+    try:
+        if conn.execute("SELECT name FROM sqlite_master WHERE name = 'journal'").fetchone() is None:
+            raise NpoError(f"{journal}: not a station's journal")
+        backlog = Backlog(conn)
+        for station_id, run_uuid, count in backlog.by_run():
+            report(f"held: station {station_id}, run {run_uuid}: {count} records")
+        before = backlog.count()
+        with Store(server) as store:
+            forwarded = forward(conn, store)
+        report(f"forwarded {forwarded} of {before} records to {shown(server)}")
+        return backlog.count()
+    finally:
+        conn.close()
