@@ -50,9 +50,12 @@ class Cluster:
         self._names = itertools.count(1)
         self.running = False
 
+    @staticmethod
+    def _prefix() -> list[str]:
+        return ["runuser", "-u", "postgres", "--"] if os.geteuid() == 0 else []
+
     def _as_server_user(self, *command: str) -> subprocess.CompletedProcess[str]:
-        prefix = ["runuser", "-u", "postgres", "--"] if os.geteuid() == 0 else []
-        return subprocess.run([*prefix, *command], capture_output=True, text=True, check=False, timeout=120)
+        return subprocess.run([*self._prefix(), *command], capture_output=True, text=True, check=False, timeout=120)
 
     def _checked(self, *command: str) -> None:
         done = self._as_server_user(*command)
@@ -73,9 +76,19 @@ class Cluster:
         options = f"-k {self.folder} -p {PORT} -c listen_addresses='' -c fsync=off -c full_page_writes=off"
         self._checked(str(BIN / "pg_ctl"), "-D", str(self.data), "-o", options, "-w", "-l", str(self.log), "start")
         self.running = True
+        # pg_ctl detaches the server: a watchdog stops it if this test process dies without doing so
+        stop = " ".join([*self._prefix(), str(BIN / "pg_ctl"), "-D", str(self.data), "-m", "immediate", "stop"])
+        self._watchdog = subprocess.Popen(
+            ["sh", "-c", f"while kill -0 {os.getpid()} 2>/dev/null; do sleep 1; done; {stop}"],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            start_new_session=True,
+        )
 
     def stop(self, mode: str = "fast") -> None:
         if self.running:
+            self._watchdog.kill()
+            self._watchdog.wait()
             self._checked(str(BIN / "pg_ctl"), "-D", str(self.data), "-m", mode, "-w", "stop")
             self.running = False
 
