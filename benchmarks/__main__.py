@@ -31,6 +31,7 @@ MODULES: tuple[str, ...] = (
     "estimators",  # the εN estimators' efficiency against their limits, on the simulator
     "triggered",  # angle-triggered sampling through the transports: efficiency, rotation time to 10″ and 3″
     "demo",  # the whole demo campaign
+    "lab",  # a lab's server: forwarding a journal against a bare psycopg load; a step's write, server vs SQLite
 )
 """The benchmark modules, in the order they run. Planned: engine (vs OpenHTF), ingest, history query,
 report rendering, estimators, demo."""

@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from app.errors import NpoError
-from app.storage.connection import Connection, StorageError, connect, shown
+from app.storage.connection import Connection, StorageError, connect, shown, transaction
 from app.storage.store import (
     Calibration,
     InstrumentInfo,
@@ -38,6 +38,8 @@ from app.storage.store import (
     now_iso,
 )
 
+BATCH = 100
+"""Records forwarded in one server transaction (each with its receipt)."""
 RETRY_S = 2.0
 """How often a station tries the server again while its results are held."""
 Report = Callable[[str], None]
@@ -202,26 +204,33 @@ class Backlog:
         ]
 
 
-def forward(journal: Connection, server: Store, limit: int | None = None) -> int:
-    """Forward the held records in order (at most ``limit``); how many were forwarded. A server that
-    cannot be reached or refuses a record raises StorageError, the records from that one on held."""
+def forward(journal: Connection, server: Store) -> int:
+    """Forward the held records in order, `BATCH` to a server transaction; how many were forwarded. A
+    server that cannot be reached or refuses a record raises StorageError, the records of that batch
+    on held."""
     done = 0
-    while limit is None or done < limit:
-        row = journal.execute(
-            "SELECT seq, station_id, run_uuid, run_seq, operation, payload, at FROM journal "
-            "WHERE forwarded IS NULL ORDER BY seq LIMIT 1"
-        ).fetchone()
-        if row is None:
-            break
-        server_id = _apply_once(journal, server, row)
-        journal.execute(
-            "UPDATE journal SET server_id = ?, forwarded = ? WHERE seq = ?", (server_id, now_iso(), row["seq"])
-        )
-        done += 1
-    return done
+    while True:
+        rows = journal.execute(
+            "SELECT seq, station_id, run_uuid, run_seq, operation, payload, at, local_id FROM journal "
+            "WHERE forwarded IS NULL ORDER BY seq LIMIT ?",
+            (BATCH,),
+        ).fetchall()
+        if not rows:
+            return done
+        learned: dict[tuple[str, int], int] = {}
+        with server.write():
+            results = [_apply_once(journal, server, row, learned) for row in rows]
+        at = now_iso()
+        with transaction(journal, "the journal"):
+            journal.executemany(
+                "UPDATE journal SET server_id = ?, forwarded = ? WHERE seq = ?",
+                [(result, at, row["seq"]) for row, result in zip(rows, results)],
+            )
+        done += len(rows)
 
 
-def _apply_once(journal: Connection, server: Store, row: Any) -> int | None:
+def _apply_once(journal: Connection, server: Store, row: Any, learned: dict[tuple[str, int], int]) -> int | None:
+    """Apply the record unless the server's receipts hold it; the row it made on the server."""
     identity = (row["station_id"], row["run_uuid"], row["run_seq"])
     server.clock = lambda: str(row["at"])
     try:
@@ -230,43 +239,55 @@ def _apply_once(journal: Connection, server: Store, row: Any) -> int | None:
                 "SELECT result_id FROM journal_receipts WHERE station_id = ? AND run_uuid = ? AND seq = ?", identity
             ).fetchone()
             if receipt is not None:  # applied before; the answer was lost
-                return None if receipt[0] is None else int(receipt[0])
-            result = _apply(journal, server, row["operation"], json.loads(row["payload"]))
-            conn.execute(
-                "INSERT INTO journal_receipts (station_id, run_uuid, seq, operation, result_id, received) "
-                "VALUES (?, ?, ?, ?, ?, ?)",
-                (*identity, row["operation"], result, now_iso()),
-            )
-            return result
+                result = None if receipt[0] is None else int(receipt[0])
+            else:
+                result = _apply(Ids(journal, learned), server, row["operation"], json.loads(row["payload"]))
+                conn.execute(
+                    "INSERT INTO journal_receipts (station_id, run_uuid, seq, operation, result_id, received) "
+                    "VALUES (?, ?, ?, ?, ?, ?)",
+                    (*identity, row["operation"], result, now_iso()),
+                )
     finally:
         del server.clock
+    if result is not None and row["local_id"] is not None:
+        learned[(row["operation"], row["local_id"])] = result
+    return result
 
 
-def _server_id(journal: Connection, operation: str, local_id: int | None) -> int | None:
-    if local_id is None:
-        return None
-    row = journal.execute(
-        "SELECT server_id FROM journal WHERE operation = ? AND local_id = ? AND forwarded IS NOT NULL",
-        (operation, local_id),
-    ).fetchone()
-    if row is None:
-        raise StorageError(f"the journal's {operation} of {local_id} is not forwarded: the journal is out of order")
-    return int(row[0])
+class Ids:
+    """The server's ids of the journal's rows: learned in this batch, else from the forwarded records."""
+
+    def __init__(self, journal: Connection, learned: dict[tuple[str, int], int]) -> None:
+        self.journal = journal
+        self.learned = learned
+
+    def server(self, operation: str, local_id: int | None) -> int | None:
+        if local_id is None:
+            return None
+        if (operation, local_id) in self.learned:
+            return self.learned[(operation, local_id)]
+        row = self.journal.execute(
+            "SELECT server_id FROM journal WHERE operation = ? AND local_id = ? AND forwarded IS NOT NULL",
+            (operation, local_id),
+        ).fetchone()
+        if row is None:
+            raise StorageError(f"the journal's {operation} of {local_id} is not forwarded: the journal is out of order")
+        return int(row[0])
 
 
-def _apply(journal: Connection, server: Store, operation: str, payload: dict[str, Any]) -> int | None:
+def _apply(ids: Ids, server: Store, operation: str, payload: dict[str, Any]) -> int | None:
     if operation == "create_run":
         data = dict(payload["info"])
-        data["parent_run_id"] = _server_id(journal, "create_run", data["parent_run_id"])
+        data["parent_run_id"] = ids.server("create_run", data["parent_run_id"])
         return server.create_run(RunInfo(**data), [InstrumentInfo(**i) for i in payload["instruments"]])
-    run_id = _server_id(journal, "create_run", payload["run"])
+    run_id = ids.server("create_run", payload["run"])
     assert run_id is not None
     if operation == "claim_run":
         server.claim_run(run_id)
     elif operation == "finish_run":
         server.finish_run(run_id, payload["status"])
     elif operation == "log":
-        server.log(run_id, payload["kind"], payload["message"], _server_id(journal, "record_step", payload["step"]))
+        server.log(run_id, payload["kind"], payload["message"], ids.server("record_step", payload["step"]))
     elif operation == "record_step":
         return server.record_step(
             run_id,

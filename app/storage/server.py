@@ -118,8 +118,7 @@ class ServerConnection:
 
     def begin(self) -> None:
         """BEGIN, then the writer's lock (see `WRITER_LOCK`)."""
-        self.execute("BEGIN")
-        self.execute("SELECT pg_advisory_xact_lock(?)", (WRITER_LOCK,))
+        self.execute(f"BEGIN; SELECT pg_advisory_xact_lock({WRITER_LOCK})")  # one round trip
 
     @property
     def in_transaction(self) -> bool:

@@ -1,0 +1,167 @@
+"""A laboratory's server (issue 16): forwarding a station's journal against a bare psycopg load of the
+same rows, and a run's writes on the server against SQLite.
+
+A throwaway PostgreSQL cluster is started for it (the tests' own, `tests/support/postgres.py`). A
+station journals a run of `STEPS` steps (each with measurements and readings) while the server cannot
+be reached; its journal is then forwarded, record by record as a station does (each in its own
+transaction, with its receipt), and the same rows are loaded bare (one transaction, ``executemany``
+for the steps, ``COPY`` for measurements and readings).
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+from contextlib import closing
+from pathlib import Path
+
+from benchmarks.common import Figure
+
+STEPS = 300
+MEASUREMENTS = 10
+READINGS = 100
+
+
+def _info() -> object:
+    from app.storage.store import RunInfo
+
+    return RunInfo(
+        procedure_name="lab",
+        procedure_version="1",
+        procedure_title="Lab",
+        procedure_text="lab",
+        procedure_path="",
+        device_serial="BENCH",
+        device_type="НПО",
+        operator="benchmark",
+        station="",
+        station_text="",
+        site_name="Benchmark",
+        latitude_deg=55.75,
+        height_m=0.0,
+        gravity_model="seed",
+        g_ms2=9.8156,
+        software_version="bench",
+        lang="en",
+        station_id="bench-1",
+    )
+
+
+def _record(step: int) -> object:
+    from app.storage.store import Measurement, StepRecord
+
+    return StepRecord(
+        "passed",
+        measurements=[
+            Measurement(f"m{k}", 1.0 + step + k, unit="V", low=0.0, high=1e9, verdict="pass")
+            for k in range(MEASUREMENTS)
+        ],
+        readings={"voltmeter_x": [1e-3 * k for k in range(READINGS)]},
+    )
+
+
+def _write_run(store: object) -> float:
+    """A run of STEPS steps written through ``store``: seconds."""
+    start = time.perf_counter()
+    run_id = store.create_run(_info(), [])  # type: ignore[attr-defined]
+    for step in range(STEPS):
+        store.record_step(run_id, f"steps[{step}]", "measure", 1, "2026-01-01T00:00:00+00:00", _record(step), "BENCH")  # type: ignore[attr-defined]
+    store.finish_run(run_id, "passed")  # type: ignore[attr-defined]
+    return time.perf_counter() - start
+
+
+def _bare(url: str) -> float:
+    """The same rows loaded bare through psycopg: seconds."""
+    import psycopg
+
+    with psycopg.connect(url) as conn:
+        start = time.perf_counter()
+        procedure = conn.execute(
+            "INSERT INTO procedures (name, version, title, text, sha256) VALUES ('lab', '1', 'Lab', 'lab', 'x') "
+            "RETURNING id"
+        ).fetchone()[0]
+        device = conn.execute("INSERT INTO devices (serial) VALUES ('BENCH') RETURNING id").fetchone()[0]
+        site = conn.execute(
+            "INSERT INTO sites (name, latitude_deg, gravity_model, g_ms2) VALUES ('b', 55.75, 'seed', 9.8) RETURNING id"
+        ).fetchone()[0]
+        run_id = conn.execute(
+            "INSERT INTO runs (procedure_id, device_id, site_id, operator, station, latitude_deg, g_ms2, "
+            "software_version, started, status) VALUES (%s, %s, %s, 'bare', '', 55.75, 9.8156, 'bench', "
+            "'2026-01-01', 'passed') RETURNING id",
+            (procedure, device, site),
+        ).fetchone()[0]
+        first = conn.execute("SELECT COALESCE(MAX(id), 0) + 1 FROM steps").fetchone()[0]
+        step_ids = list(range(first, first + STEPS))
+        with conn.cursor() as cursor:
+            cursor.executemany(
+                "INSERT INTO steps (id, run_id, path, kind, attempt, state, started, finished) "
+                "VALUES (%s, %s, %s, 'measure', 1, 'passed', '2026-01-01', '2026-01-01')",
+                [(step_id, run_id, f"steps[{n}]") for n, step_id in enumerate(step_ids)],
+            )
+            with cursor.copy("COPY measurements (step_id, name, value, unit, low, high, verdict) FROM STDIN") as copy:
+                for n, step_id in enumerate(step_ids):
+                    for k in range(MEASUREMENTS):
+                        copy.write_row((step_id, f"m{k}", 1.0 + n + k, "V", 0.0, 1e9, "pass"))
+            with cursor.copy("COPY readings (step_id, channel, seq, value) FROM STDIN") as copy:
+                for step_id in step_ids:
+                    for k in range(READINGS):
+                        copy.write_row((step_id, "voltmeter_x", k, 1e-3 * k))
+        conn.commit()
+        return time.perf_counter() - start
+
+
+def run() -> list[Figure]:
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    from support.postgres import Cluster
+
+    from app.storage.connection import connect
+    from app.storage.journal import JournaledStore, forward
+    from app.storage.store import Store
+
+    cluster = Cluster()
+    try:
+        cluster.start()
+        with tempfile.TemporaryDirectory() as folder:
+            nowhere = f"postgresql://postgres@/npo?host={folder}/no-server&port=1"
+            with JournaledStore(Path(folder) / "journal.sqlite", nowhere, "bench-1") as journaled:
+                journal_s = _write_run(journaled)
+            server = cluster.new_database()
+            with closing(connect(Path(folder) / "journal.sqlite")) as journal, Store(server) as store:
+                start = time.perf_counter()
+                records = forward(journal, store)
+                forward_s = time.perf_counter() - start
+            bare_s = min(_bare(cluster.new_database()) for _ in range(2))
+            with Store(Path(folder) / "direct.sqlite") as sqlite_store:
+                sqlite_s = _write_run(sqlite_store)
+            with Store(cluster.new_database()) as server_store:
+                server_s = _write_run(server_store)
+    finally:
+        cluster.remove()
+    rows = STEPS * (1 + MEASUREMENTS + READINGS)
+    ratio = bare_s / forward_s
+    return [
+        Figure(
+            "forward_vs_bare",
+            ratio,
+            "",
+            "rows/s forwarding a station's journal to the server ÷ a bare psycopg load of the same rows "
+            "(executemany and COPY, one transaction)",
+            target="≥ 0.8",
+            met=ratio >= 0.8,
+            note=f"{records} records, {rows:,} rows: {rows / forward_s:,.0f} rows/s forwarded, {rows / bare_s:,.0f} bare",
+        ),
+        Figure(
+            "journal_step_ms",
+            1e3 * journal_s / STEPS,
+            "ms",
+            f"a station's write of one step to its journal ({MEASUREMENTS} measurements, {READINGS} readings)",
+        ),
+        Figure(
+            "server_step_ms",
+            1e3 * server_s / STEPS,
+            "ms",
+            "the same step written straight to the server (PostgreSQL 15 on a Unix socket)",
+            note=f"SQLite: {1e3 * sqlite_s / STEPS:.2f} ms a step; server ÷ SQLite {server_s / sqlite_s:.2f}",
+        ),
+    ]
