@@ -16,6 +16,7 @@ cannot be reached, every `RETRY_S`; `npo sync` forwards what a station left held
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import sqlite3
@@ -340,10 +341,11 @@ class Forwarder:
             if server is None:
                 server = Store(self.server_url)
             forwarded = forward(journal, server)
-        except NpoError as error:  # unreachable, or a record refused: held from that record on
+        except Exception as error:  # unreachable, refused, or anything: held, never a dead thread
             if server is not None:
-                server.close()
-            self._held(journal, str(error))
+                with contextlib.suppress(Exception):
+                    server.close()
+            self._held(journal, str(error) if isinstance(error, NpoError) else f"{type(error).__name__}: {error}")
             return None
         if self.held_because is not None:
             self.held_because = None

@@ -133,6 +133,9 @@ def open_server(url: str) -> ServerConnection:
     conn = _connect(url)
     try:
         check_schema(conn)
+    except ServerError as error:  # the server went away between connecting and reading its schema
+        conn.close()
+        raise StorageError(f"{conn.where}: cannot read the results server's schema: {error}") from None
     except BaseException:
         conn.close()
         raise

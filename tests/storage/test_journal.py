@@ -8,6 +8,7 @@ import contextlib
 import inspect
 import re
 import threading
+import time
 from pathlib import Path
 
 import pytest
@@ -47,6 +48,10 @@ def steps_of(location: Path | str, run_uuid: str) -> list[tuple[str, int, str, i
         ]
 
 
+def forwarded(store: Store) -> int:
+    return int(store.conn.execute("SELECT COUNT(*) FROM journal WHERE forwarded IS NOT NULL").fetchone()[0])
+
+
 def test_two_stations_lose_nothing_and_store_nothing_twice_through_a_server_restart(
     postgres: Cluster, tmp_path: Path
 ) -> None:
@@ -65,7 +70,10 @@ def test_two_stations_lose_nothing_and_store_nothing_twice_through_a_server_rest
             if isinstance(event, StepStarted):
                 count += 1
                 if count == 4:
-                    stopped.wait()  # both runs are under way
+                    deadline = time.monotonic() + 60
+                    while not forwarded(store) and time.monotonic() < deadline:
+                        time.sleep(0.01)
+                    stopped.wait()  # both runs are under way, and the server has the first of each
                 elif count == 12:
                     started.wait()  # both went on without the server
 
