@@ -280,6 +280,7 @@ def _apply(ids: Ids, server: Store, operation: str, payload: dict[str, Any]) -> 
     if operation == "create_run":
         data = dict(payload["info"])
         data["parent_run_id"] = ids.server("create_run", data["parent_run_id"])
+        data["calibration_run_id"] = ids.server("create_run", data["calibration_run_id"])
         return server.create_run(RunInfo(**data), [InstrumentInfo(**i) for i in payload["instruments"]])
     run_id = ids.server("create_run", payload["run"])
     assert run_id is not None

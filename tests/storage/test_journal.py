@@ -156,3 +156,20 @@ def test_npo_run_to_a_server_goes_through_the_journal(
         info = server.show_run(int(on_server.group(1)))
     assert (info["station_id"], info["device"], info["status"]) == ("bench-d", "SN-D", "passed")
     assert steps_of(url, info["run_uuid"]) == steps_of(journal, info["run_uuid"])
+
+
+def test_a_stage_3_forwarded_names_its_calibration_run_by_the_server_id(postgres: Cluster, tmp_path: Path) -> None:
+    url = postgres.new_database()
+    with Store(url) as elsewhere:  # another station's run first: the server's ids are not the journal's
+        stage_run(elsewhere, tmp_path, "stage1_calibration", device="SN-OTHER", seed=7)
+    with JournaledStore(tmp_path / "journal.sqlite", url, "bench-e") as store:
+        stage1 = stage_run(store, tmp_path, "stage1_calibration", device="SN-E", seed=6)
+        small = {"psi_values": [90], "theta_values": [0], "phi_values": [15]}
+        stage3 = stage_run(store, tmp_path, "stage3_kpa5", device="SN-E", seed=6, parameters=small)
+        assert store.run_row(stage3)["calibration_run_id"] == stage1
+        local_uuids = {store.run_row(run)["run_uuid"]: run for run in (stage1, stage3)}
+    with Store(url) as server:
+        by_uuid = {row["run_uuid"]: row["id"] for row in server.conn.execute("SELECT id, run_uuid FROM runs")}
+        on_server = {local: by_uuid[run_uuid] for run_uuid, local in local_uuids.items()}
+        assert on_server[stage1] != stage1
+        assert server.run_row(on_server[stage3])["calibration_run_id"] == on_server[stage1]
