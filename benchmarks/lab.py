@@ -1,5 +1,6 @@
 """A laboratory's server (issue 16): forwarding a station's journal against a bare psycopg load of the
-same rows, and a run's writes on the server against SQLite.
+same rows, a run's writes on the server against SQLite, and the calibration-history query on a server
+of years (the database of benchmarks/report.py: 10⁶ measurements).
 
 A throwaway PostgreSQL cluster is started for it (the tests' own, `tests/support/postgres.py`). A
 station journals a run of `STEPS` steps (each with measurements and readings) while the server cannot
@@ -136,8 +137,15 @@ def run() -> list[Figure]:
                 sqlite_s = _write_run(sqlite_store)
             with Store(cluster.new_database()) as server_store:
                 server_s = _write_run(server_store)
+        from benchmarks.report import history_timings
+
+        generate_s, query_s, device_s, counts, entries = history_timings(cluster.new_database())
     finally:
         cluster.remove()
+    history_note = (
+        f"{counts[0]:,} runs, {counts[1]:,} measurements, {counts[2]:,} calibration records on the server, "
+        f"generated in {generate_s:.1f} s; the device's whole history {1e3 * device_s:.1f} ms"
+    )
     rows = STEPS * (1 + MEASUREMENTS + READINGS)
     ratio = bare_s / forward_s
     return [
@@ -150,6 +158,16 @@ def run() -> list[Figure]:
             target="≥ 0.8",
             met=ratio >= 0.8,
             note=f"{records} records, {rows:,} rows: {rows / forward_s:,.0f} rows/s forwarded, {rows / bare_s:,.0f} bare",
+        ),
+        Figure(
+            "server_history_query_ms",
+            1e3 * query_s,
+            "ms",
+            f"one device's history of one sensor and quantity on the server ({entries} calibrations, with the "
+            "change and drift flags)",
+            target="< 50 ms",
+            met=1e3 * query_s < 50,
+            note=history_note,
         ),
         Figure(
             "journal_step_ms",

@@ -79,15 +79,14 @@ def _render_figures(folder: Path) -> list[Figure]:
     ]
 
 
-def _generate(path: Path) -> float:
-    """The large database, in one transaction with executemany; returns the seconds it took."""
+def _generate(path: Path | str) -> float:
+    """The large database (a SQLite file, or a server's URL: benchmarks/lab.py), in one transaction
+    with executemany; returns the seconds it took."""
     from app.storage.store import Store
 
     start = time.perf_counter()
     rng = random.Random(1)
-    with Store(path) as store:
-        conn = store.conn
-        conn.execute("BEGIN IMMEDIATE")
+    with Store(path) as store, store.write() as conn:
         conn.execute(
             "INSERT INTO sites (id, name, latitude_deg, height_m, gravity_model, g_ms2) "
             "VALUES (1, 'Lab', 55.75, 0, 'seed', 9.8156)"
@@ -142,16 +141,18 @@ def _generate(path: Path) -> float:
             "uncertainty, created) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
             calibrations,
         )
-        conn.execute("COMMIT")
-        conn.execute("ANALYZE")
+    with Store(path) as store:
+        store.conn.execute("ANALYZE")
     return time.perf_counter() - start
 
 
-def _history_figures(folder: Path) -> list[Figure]:
+def history_timings(path: Path | str) -> tuple[float, float, float, list[int], int]:
+    """The large database generated at ``path``: (seconds to generate, to query one device's sensor and
+    quantity, to query the device's whole history), the rows of runs, measurements and calibrations,
+    and the calibrations the first query gives."""
     from app.storage.history import calibration_history
     from app.storage.store import Store
 
-    path = folder / "years.sqlite"
     generate_s = _generate(path)
     with Store(path) as store:
         counts = [
@@ -161,6 +162,11 @@ def _history_figures(folder: Path) -> list[Figure]:
         entries = calibration_history(store, device="SN-0007", sensor="dus_y", quantity="scale")
         query_s = best_of(lambda: calibration_history(store, device="SN-0007", sensor="dus_y", quantity="scale"), 5)
         device_s = best_of(lambda: calibration_history(store, device="SN-0007"), 3)
+    return generate_s, query_s, device_s, counts, len(entries)
+
+
+def _history_figures(folder: Path) -> list[Figure]:
+    generate_s, query_s, device_s, counts, entries = history_timings(folder / "years.sqlite")
     note = (
         f"{counts[0]:,} runs, {counts[1]:,} measurements, {counts[2]:,} calibration records, generated in "
         f"{generate_s:.1f} s"
@@ -171,7 +177,7 @@ def _history_figures(folder: Path) -> list[Figure]:
             query_s * 1000.0,
             50.0,
             "ms",
-            f"one device's history of one sensor and quantity ({len(entries)} calibrations, with the change "
+            f"one device's history of one sensor and quantity ({entries} calibrations, with the change "
             "and drift flags)",
             note=note,
         ),
