@@ -2,14 +2,17 @@
 
     npo serve --sim                      # the simulator, the browser answers: http://127.0.0.1:8000/
     npo serve --station bench.yaml --db results.sqlite
-    npo serve --station bench.yaml --host 0.0.0.0 --port 8080    # operators sign in (npo users add)
+    npo serve --station bench.yaml --host 0.0.0.0 --port 8443 --allowed-host bench.lab.local \
+              --certfile bench.crt --keyfile bench.key    # HTTPS; operators sign in (npo users add)
 
 `--sim` starts the simulator in a process of its own (`npo sim`, as `npo run --sim` does) for the
 server's lifetime; `--operator-sim` works with it and with a station file `npo sim` wrote.
 
 The run lives in the server: closing the browser does not stop it, and a reload or a second tab
 shows the same run. On 127.0.0.1 (the default) nobody signs in; on any other address every page
-needs an account. Ctrl-C stops the server; an active run is torn down (platform stopped, SA1 to
+needs an account. The console answers only to the names it is served under (127.0.0.1, localhost,
+[::1], the address it is bound to, and each --allowed-host); with --certfile and --keyfile it serves
+HTTPS (docs/console.md, Security). Ctrl-C stops the server; an active run is torn down (platform stopped, SA1 to
 «a») and left interrupted, to be resumed from the list of runs.
 """
 
@@ -18,13 +21,18 @@ from __future__ import annotations
 import argparse
 import contextlib
 import socket
+import ssl
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from app.cli.arguments import add_db, add_station_id
 from app.errors import NpoError
 from app.station import load_station, named
 from app.storage.connection import database_location, shown
+
+if TYPE_CHECKING:
+    import uvicorn
 
 DEFAULT_PORT = 8000
 
@@ -59,6 +67,16 @@ def register(commands: argparse._SubParsersAction) -> None:
     serve.add_argument("--lang", choices=("ru", "en"), help="the console's language (default: the station's)")
     serve.add_argument("--require-sign-in", action="store_true", help="sign-in also on 127.0.0.1")
     serve.add_argument("--seed", type=int, default=1, help="with --sim: the simulator's seed (default 1)")
+    serve.add_argument(
+        "--allowed-host",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="a host name or address the operators type in the browser, beside 127.0.0.1, localhost, [::1] "
+        "and the --host address (repeatable; NAME:PORT for a port other than the console's)",
+    )
+    serve.add_argument("--certfile", metavar="FILE", help="serve HTTPS: the server's certificate (PEM, with its chain)")
+    serve.add_argument("--keyfile", metavar="FILE", help="serve HTTPS: the certificate's private key (PEM)")
     serve.set_defaults(handler=_serve)
 
 
@@ -78,14 +96,49 @@ def listening_socket(host: str, port: int) -> socket.socket:
     return sock
 
 
+def tls_files(certfile: str | None, keyfile: str | None) -> tuple[str, str] | None:
+    """The certificate and key `--certfile` and `--keyfile` give, checked to make a TLS server; None: plain HTTP."""
+    if certfile is None and keyfile is None:
+        return None
+    if certfile is None or keyfile is None:
+        raise NpoError("HTTPS needs both --certfile and --keyfile")
+    try:
+        ssl.create_default_context(ssl.Purpose.CLIENT_AUTH).load_cert_chain(certfile, keyfile)
+    except (OSError, ssl.SSLError) as error:
+        raise NpoError(f"--certfile {certfile} --keyfile {keyfile}: cannot serve TLS with them ({error})") from None
+    return certfile, keyfile
+
+
+def server_config(app: Any, tls: tuple[str, str] | None) -> uvicorn.Config:
+    """uvicorn's configuration of the console (the tests serve it the same way)."""
+    import uvicorn
+
+    certfile, keyfile = tls if tls else (None, None)
+    return uvicorn.Config(
+        app,
+        log_level="warning",
+        timeout_graceful_shutdown=2,
+        lifespan="on",
+        access_log=False,
+        ssl_certfile=certfile,
+        ssl_keyfile=keyfile,
+    )
+
+
 def _serve(args: argparse.Namespace) -> int:
     import uvicorn
 
+    from app.reports.signing import configured_signer
+    from app.web import i18n
     from app.web.console import Console
+    from app.web.hosts import WILDCARDS, HostPolicy, host_name
     from app.web.security import needs_sign_in
     from app.web.server import create_app
 
     db = database_location(args.db)
+    tls = tls_files(args.certfile, args.keyfile)
+    for name in args.allowed_host:
+        host_name(name)
     with contextlib.ExitStack() as stack:
         if args.sim:
             from app.simulator import simulator_process
@@ -94,25 +147,33 @@ def _serve(args: argparse.Namespace) -> int:
         else:
             station_file = Path(args.station)
         station = named(load_station(station_file), args.station_id)
+        signer = configured_signer(station.signing)
         sock = listening_socket(args.host, args.port)
         stack.callback(sock.close)
         host, port = sock.getsockname()[:2]
+        lang = args.lang or station.site.lang
         console = Console(
             db,
             station,
             require_sign_in=args.require_sign_in or needs_sign_in(args.host),
             operator_sim=args.operator_sim,
-            lang=args.lang or station.site.lang,
+            lang=lang,
+            hosts=HostPolicy.serving(args.host, port, args.allowed_host),
+            signer=signer,
         )
-        app = create_app(console)
-        config = uvicorn.Config(app, log_level="warning", timeout_graceful_shutdown=2, lifespan="on", access_log=False)
+        config = server_config(create_app(console), tls)
         address = f"[{host}]" if ":" in host else host
         sign_in = "operators sign in" if console.require_sign_in else "no sign-in (loopback)"
         print(
-            f"npo serve: the console is at http://{address}:{port}/ ({sign_in}; results in {shown(db)}; "
+            f"npo serve: the console is at {'https' if tls else 'http'}://{address}:{port}/ ({sign_in}; results in {shown(db)}; "
             f"{'simulator' if args.sim else station.source}); Ctrl-C stops it",
             flush=True,
         )
+        if needs_sign_in(args.host) and tls is None:
+            print(i18n.text("serve.cleartext", lang), file=sys.stderr, flush=True)
+        if args.host in WILDCARDS and not args.allowed_host:
+            names = ", ".join(sorted(console.hosts.accepted))
+            print(i18n.text("serve.names", lang).format(names=names), file=sys.stderr, flush=True)
         try:
             uvicorn.Server(config).run(sockets=[sock])
         except KeyboardInterrupt:  # uvicorn re-raises the Ctrl-C it shut down on: a normal stop

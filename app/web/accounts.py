@@ -146,6 +146,13 @@ class Accounts:
     def users(self) -> list[dict[str, Any]]:
         return [dict(r) for r in self._read("SELECT name, created, password_set FROM users ORDER BY name")]
 
+    def credential(self, name: str) -> str | None:
+        """The user's credential stamp: a digest of their stored password hash, which every new
+        password changes (a new salt); None when there is no such user. A session signed in with
+        another stamp has outlived its password or its user."""
+        rows = self._read("SELECT password_hash FROM users WHERE name = ?", (name,))
+        return hashlib.sha256(rows[0]["password_hash"].encode("utf-8")).hexdigest() if rows else None
+
     def verify(self, name: str, password: str) -> str | None:
         """The user's name as stored if the password is right, else None (as slow either way)."""
         rows = self._read("SELECT name, password_hash FROM users WHERE name = ?", (name.strip(),))

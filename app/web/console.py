@@ -18,12 +18,16 @@ from app.errors import NpoError
 from app.procedures.model import Procedure
 from app.procedures.shipped import PROCEDURES_DIR
 from app.reports.sections.registry import load_reported
+from app.reports.signing import Signer
 from app.station import Station
 from app.storage.store import Store, count_states
 from app.web import i18n
+from app.web.hosts import HostPolicy
+from app.web.limits import FieldTooLong, check_fields
 from app.web.pages import environment, fmt_seconds
 from app.web.runs import Actor, RunManager
-from app.web.security import Sessions, WebSession, same_origin, token_ok
+from app.web.security import LazyToken, Sessions, SessionsFull, WebSession, same_origin, token_ok
+from app.web.throttle import SignInThrottle
 
 
 @dataclass
@@ -37,6 +41,11 @@ class Console:
     operator_sim: bool = False
     lang: str = "ru"
     procedures_dir: Path = PROCEDURES_DIR
+    hosts: HostPolicy = field(default_factory=lambda: HostPolicy.serving("127.0.0.1", 8000))
+    """The Host names it answers to (`npo serve` gives its address, port and --allowed-host)."""
+    throttle: SignInThrottle = field(default_factory=SignInThrottle)
+    signer: Signer | None = None
+    """Signs the protocols the console issues (the station's signing: section; None: unsigned)."""
     manager: RunManager = field(init=False)
     sessions: Sessions = field(init=False)
     env: jinja2.Environment = field(init=False)
@@ -54,8 +63,8 @@ class Console:
 
     # ------------------------------------------------------------------ requests
     def context(self, request: Request, **values: Any) -> dict[str, Any]:
-        session = session_of(request)
-        lang = session.lang
+        session = current_session(request)
+        lang = lang_of(request)
 
         def t(key: str) -> str:
             return i18n.text(key, lang)
@@ -65,8 +74,8 @@ class Console:
             "request": request,
             "t": t,
             "lang": lang,
-            "csrf": session.csrf,
-            "user": session.user,
+            "csrf": LazyToken(lambda: session_of(request).csrf),
+            "user": session.user if session is not None else None,
             "console": self,
             "active_run": active.run_id if active else None,
             "fmt_seconds": lambda s: fmt_seconds(s, lang),
@@ -146,13 +155,31 @@ def console_of(request: Request) -> Console:
     return request.app.state.console  # type: ignore[no-any-return]
 
 
-def session_of(request: Request) -> WebSession:
+def current_session(request: Request) -> WebSession | None:
+    """The request's session, None when it has none (and needs none yet)."""
     return request.state.web_session  # type: ignore[no-any-return]
 
 
+def session_of(request: Request) -> WebSession:
+    """The request's session, made now if it has none (the response sets its cookie)."""
+    session = current_session(request)
+    if session is None:
+        try:
+            session = console_of(request).sessions.new()
+        except SessionsFull:
+            raise HTTPException(503, i18n.text("sessions.full", console_of(request).lang)) from None
+        request.state.web_session = session
+    return session
+
+
+def lang_of(request: Request) -> str:
+    session = current_session(request)
+    return session.lang if session is not None else console_of(request).lang
+
+
 def actor_of(request: Request, operator_name: str | None = None) -> Actor:
-    session = session_of(request)
-    if session.user is not None:
+    session = current_session(request)
+    if session is not None and session.user is not None:
         return Actor(session.user, True)
     return Actor(operator_name or "console", False)
 
@@ -168,9 +195,15 @@ def see_other(url: str, request: Request | None = None) -> Response:
 
 
 async def checked_form(request: Request) -> FormData:
-    """The POSTed form, refused (403) without this session's CSRF token or from another origin."""
+    """The POSTed form, refused (403) without this session's CSRF token or from another origin, and
+    (400) with a field beyond its length (`app.web.limits`)."""
     form = await request.form()
     token = form.get("csrf_token") or request.headers.get("x-csrf-token")
-    if not same_origin(request.headers, request.url.scheme) or not token_ok(session_of(request), str(token or "")):
-        raise HTTPException(403, i18n.text("csrf.bad", session_of(request).lang))
+    origin_ok = same_origin(request.headers, request.url.scheme, console_of(request).hosts.accepts)
+    if not origin_ok or not token_ok(current_session(request), str(token or "")):
+        raise HTTPException(403, i18n.text("csrf.bad", lang_of(request)))
+    try:
+        check_fields(form, lang_of(request))
+    except FieldTooLong as error:
+        raise HTTPException(400, str(error)) from None
     return form

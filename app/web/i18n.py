@@ -178,6 +178,44 @@ TEXTS: dict[str, dict[str, str]] = {
         "en": "The form is stale or did not come from this console; reload the page.",
     },
     "error": {"ru": "Ошибка", "en": "Error"},
+    "limits.field": {
+        "ru": "Поле «{field}» длиннее {limit} знаков",
+        "en": "The field «{field}» is longer than {limit} characters",
+    },
+    "sessions.full": {
+        "ru": "Пульт обслуживает предельное число сеансов; попробуйте позже.",
+        "en": "The console holds as many sessions as it may; try again later.",
+    },
+    "signin.locked": {
+        "ru": "Слишком много неудачных попыток входа; повторите через {minutes} мин.",
+        "en": "Too many failed sign-ins; try again in {minutes} min.",
+    },
+    "protocol.issue": {"ru": "Выпустить протокол", "en": "Issue the protocol"},
+    "protocol.issue_revision": {
+        "ru": "Выпустить заново (новая редакция, если данные прогона изменились)",
+        "en": "Issue again (a new revision if the run's data changed)",
+    },
+    "protocol.not_issued": {
+        "ru": "ПРЕДВАРИТЕЛЬНЫЙ ПРОСМОТР — протокол не выпущен: номер не присвоен, документ не подписан "
+        "и не имеет силы. Выпустить его можно кнопкой «Выпустить протокол» на странице прогона.",
+        "en": "PREVIEW — the protocol is not issued: it has no number, is not signed and is not valid. "
+        "It is issued with the button «Issue the protocol» on the run's page.",
+    },
+    "protocol.draft_number": {"ru": "(не выпущен)", "en": "(not issued)"},
+    "protocol.issued": {"ru": "Выпущен", "en": "Issued"},
+    "protocol.preview": {"ru": "Предварительный просмотр", "en": "Preview"},
+    "serve.cleartext": {
+        "ru": "npo serve: ВНИМАНИЕ: пульт доступен по сети без TLS — пароли и сеансы передаются открытым "
+        "текстом; укажите --certfile и --keyfile (docs/console.md, «Безопасность»)",
+        "en": "npo serve: WARNING: the console listens on the network without TLS — passwords and sessions "
+        "cross it in clear; give --certfile and --keyfile (docs/console.md, Security)",
+    },
+    "serve.names": {
+        "ru": "npo serve: пульт отвечает только на имена {names}; имя или адрес, которые набирают "
+        "операторы, добавляет --allowed-host",
+        "en": "npo serve: the console answers only to the names {names}; --allowed-host adds a name "
+        "or address the operators type",
+    },
 }
 
 

@@ -113,6 +113,9 @@ def test_a_short_stage3_run_from_start_to_protocol(console: Server, page: Any, s
     completed(page, console, run_id)
     assert page.locator("#results tbody tr").count() == 6
     shoot(page, "results")
+    assert page.locator("#protocol-pdf").count() == 0, "no PDF before the protocol is issued"
+    page.click("#protocol-issue")
+    page.wait_for_selector("#protocol-designation")
     with page.expect_download() as html_download:
         page.click("#protocol-html")
     html = Path(html_download.value.path()).read_text(encoding="utf-8")
@@ -308,7 +311,7 @@ def test_the_whole_campaign_watched_with_the_simulated_operator(tmp_path: Path, 
         stages = [show_run(server, child) for child in info["child_runs"]]
         assert [stage["status"] for stage in stages] == ["passed", "passed", "passed"]
         assert len([m for m in stages[2]["measurements"] if m["verdict"] == "pass"]) == 216
-        assert page.locator("#protocol-pdf").count() == 1
+        assert page.locator("#protocol-issue").count() == 1
         print(f"campaign in the browser: {time.monotonic() - started:.0f} s")
     finally:
         assert server.stop() == 0, "".join(server.output)

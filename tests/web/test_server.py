@@ -19,6 +19,7 @@ from app.web.security import needs_sign_in, safe_next
 from app.web.server import create_app
 
 PROCEDURES = Path(__file__).parent / "procedures"
+BASE = "http://127.0.0.1:8000"
 
 
 def console(tmp_path: Path, sign_in: bool) -> Console:
@@ -33,7 +34,7 @@ def console(tmp_path: Path, sign_in: bool) -> Console:
 
 @pytest.fixture
 def loopback(tmp_path: Path) -> Iterator[TestClient]:
-    with TestClient(create_app(console(tmp_path, False)), follow_redirects=False) as client:
+    with TestClient(create_app(console(tmp_path, False)), base_url=BASE, follow_redirects=False) as client:
         yield client
 
 
@@ -94,7 +95,7 @@ def test_a_form_without_the_sessions_token_is_refused(loopback: TestClient) -> N
     without = {k: v for k, v in start_form(csrf).items() if k != "csrf_token"}
     assert loopback.post("/start", data=without).status_code == 403
     assert loopback.post("/start", data=start_form("forged")).status_code == 403
-    stranger = TestClient(loopback.app, follow_redirects=False)
+    stranger = TestClient(loopback.app, base_url=BASE, follow_redirects=False)
     assert stranger.post("/start", data=start_form(csrf)).status_code == 403, "another browser's token"
     cross = loopback.post("/start", data=start_form(csrf), headers={"Origin": "http://evil.example"})
     assert cross.status_code == 403
@@ -165,7 +166,7 @@ def test_the_event_stream_carries_the_panels(loopback: TestClient) -> None:
 def test_sign_in_is_required_off_loopback(tmp_path: Path) -> None:
     with Accounts(tmp_path / "npo.sqlite") as accounts:
         accounts.add_user("ivanov", "secret-pass")
-    with TestClient(create_app(console(tmp_path, True)), follow_redirects=False) as client:
+    with TestClient(create_app(console(tmp_path, True)), base_url=BASE, follow_redirects=False) as client:
         response = client.get("/start")
         assert response.status_code == 303 and response.headers["location"] == "/login?next=%2Fstart"
         assert client.get("/runs/1/events").status_code == 303
@@ -216,7 +217,7 @@ def test_the_start_page_estimates_the_rotation_and_the_time_a_shorter_series_sav
     harmonic fit on the trigger pulses needs no more) halves it, and the page says what it saves."""
     station = parse_station(NO_INSTRUMENTS, "test-station.yaml")
     shipped = Console(tmp_path / "npo.sqlite", station, require_sign_in=False, lang="en")
-    with TestClient(create_app(shipped), follow_redirects=False) as client:
+    with TestClient(create_app(shipped), base_url=BASE, follow_redirects=False) as client:
         page = client.get("/start?procedure=stage2_eps_n").text
         assert re.search(r'id="estimate">The platform turns: 16 series, 1\.6 h</p>', page), page
         shorter = client.get("/start/estimate", params={"procedure": "stage2_eps_n", "param.turns": "1"}).text

@@ -12,7 +12,7 @@ from app.errors import NpoError
 from app.storage.history import Period, calibration_history
 from app.storage.store import Store
 from app.web.charts import trend_svg
-from app.web.console import console_of, session_of
+from app.web.console import console_of, lang_of
 from drivers.vocabulary import QUANTITIES, SENSORS
 
 router = APIRouter()
@@ -38,7 +38,7 @@ def history(
         error = str(problem)
         with Store(console.db_path) as store:
             devices = store.devices()
-    chart = trend_svg(entries, session_of(request).lang) if sensor and quantity and entries else None
+    chart = trend_svg(entries, lang_of(request)) if sensor and quantity and entries else None
     return console.page(
         request,
         "history.html",

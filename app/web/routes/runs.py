@@ -19,9 +19,9 @@ from starlette.concurrency import run_in_threadpool
 
 from app.errors import NpoError
 from app.storage.store import RUN_STATUSES, Store
-from app.web.console import actor_of, checked_form, console_of, is_htmx, see_other
+from app.web.console import actor_of, checked_form, console_of, is_htmx, lang_of, see_other, session_of
 from app.web.pages import PANELS
-from app.web.routes.protocols import available
+from app.web.protocols import available, issued_designation
 from app.web.runs import ConsoleBusy
 
 POLL_S = 0.12
@@ -38,6 +38,9 @@ def run_page(request: Request, run_id: int) -> Response:
         info = console.run_info(run_id)
     except NpoError as error:
         raise HTTPException(404, str(error)) from None
+    live = snap is not None and not snap["finished"]
+    if live:
+        session_of(request)  # the panels its event stream sends carry forms, with this session's token
     active = console.manager.active
     parent_live = active is not None and info["parent_run_id"] == active.run_id
     return console.page(
@@ -45,10 +48,11 @@ def run_page(request: Request, run_id: int) -> Response:
         "run.html",
         info=info,
         snap=snap,
-        live=snap is not None and not snap["finished"],
+        live=live,
         results=console.results_of(info),
         parent_live=parent_live,
         protocol=available(info),
+        issued=issued_designation(console.db_path, run_id, lang_of(request)) if available(info) else None,
         resumable=info["status"] == "interrupted" and info["parent_run_id"] is None,
     )
 

@@ -16,7 +16,7 @@ from app.instruments import check_instrument, kind_of
 from app.procedures.check import takes_calibration
 from app.procedures.model import Procedure
 from app.web import i18n
-from app.web.console import actor_of, checked_form, console_of, is_htmx, see_other, session_of
+from app.web.console import actor_of, checked_form, console_of, current_session, is_htmx, lang_of, see_other
 from app.web.runs import ConsoleBusy, parse_overrides, yaml_text
 
 router = APIRouter()
@@ -54,7 +54,7 @@ def start_page(
                 {
                     "name": name,
                     "unit": parameter.unit,
-                    "title": parameter.title.get(session_of(request).lang) if parameter.title else name,
+                    "title": parameter.title.get(lang_of(request)) if parameter.title else name,
                     "value": (values or {}).get(name, yaml_text(parameter.default)),
                 }
             )
@@ -117,27 +117,32 @@ async def start(request: Request) -> Response:
     form = await checked_form(request)
     name = str(form.get("procedure", ""))
     device = str(form.get("device", ""))
-    session = session_of(request)
-    operator = session.user if session.user is not None else str(form.get("operator", ""))
+    session = current_session(request)
+    signed_in = session.user if session is not None else None
+    operator = signed_in if signed_in is not None else str(form.get("operator", ""))
     values = {key.removeprefix("param."): str(value) for key, value in form.items() if key.startswith("param.")}
     reason = str(form.get("calibration_override", ""))
-    try:
+
+    def begin() -> int:  # a large plan takes long to expand: off the event loop
         procedure = console.procedure_named(name)
         overrides = parse_overrides(procedure, values)
-        run_id = await run_in_threadpool(
-            console.manager.start,
+        return console.manager.start(
             procedure,
             device,
             operator,
             overrides,
-            session.lang,
+            lang_of(request),
             actor_of(request, operator),
             reason.strip() or None,
         )
+
+    try:
+        run_id = await run_in_threadpool(begin)
     except ConsoleBusy as busy:
         return see_other(f"/runs/{busy.run_id}", request)
     except (NpoError, OSError) as error:
-        return start_page(
+        return await run_in_threadpool(
+            start_page,
             request,
             400,
             procedure_name=name,
@@ -155,7 +160,7 @@ async def check_instruments(request: Request) -> Response:
     console = console_of(request)
     await checked_form(request)
     if console.manager.active is not None:
-        return start_page(request, 409, error=i18n.text("station.busy", session_of(request).lang))
+        return start_page(request, 409, error=i18n.text("station.busy", lang_of(request)))
 
     def run_checks() -> list[dict[str, Any]]:
         results = []
@@ -170,4 +175,4 @@ async def check_instruments(request: Request) -> Response:
         return HTMLResponse(
             console.fragment(request, "_station.html", instruments=console.station_rows(), checks=checks)
         )
-    return start_page(request, checks=checks)
+    return await run_in_threadpool(start_page, request, checks=checks)
