@@ -34,6 +34,8 @@ from app.storage.connection import database_location, shown
 if TYPE_CHECKING:
     import uvicorn
 
+    from app.web.console import Console
+
 DEFAULT_PORT = 8000
 
 
@@ -125,15 +127,27 @@ def server_config(app: Any, tls: tuple[str, str] | None) -> uvicorn.Config:
     )
 
 
-def _serve(args: argparse.Namespace) -> int:
+def console_server(console: Console, tls: tuple[str, str] | None) -> uvicorn.Server:
+    """uvicorn serving the console; on shutdown the console's event streams end first, so uvicorn
+    does not wait for them and then cancel them with a traceback in the log."""
     import uvicorn
 
+    from app.web.server import create_app
+
+    class ConsoleServer(uvicorn.Server):
+        async def shutdown(self, sockets: list[socket.socket] | None = None) -> None:
+            console.closing.set()
+            await super().shutdown(sockets)
+
+    return ConsoleServer(server_config(create_app(console), tls))
+
+
+def _serve(args: argparse.Namespace) -> int:
     from app.reports.signing import configured_signer
     from app.web import i18n
     from app.web.console import Console
     from app.web.hosts import WILDCARDS, HostPolicy, host_name
     from app.web.security import needs_sign_in
-    from app.web.server import create_app
 
     db = database_location(args.db)
     tls = tls_files(args.certfile, args.keyfile)
@@ -161,7 +175,7 @@ def _serve(args: argparse.Namespace) -> int:
             hosts=HostPolicy.serving(args.host, port, args.allowed_host),
             signer=signer,
         )
-        config = server_config(create_app(console), tls)
+        server = console_server(console, tls)
         address = f"[{host}]" if ":" in host else host
         sign_in = "operators sign in" if console.require_sign_in else "no sign-in (loopback)"
         print(
@@ -175,7 +189,7 @@ def _serve(args: argparse.Namespace) -> int:
             names = ", ".join(sorted(console.hosts.accepted))
             print(i18n.text("serve.names", lang).format(names=names), file=sys.stderr, flush=True)
         try:
-            uvicorn.Server(config).run(sockets=[sock])
+            server.run(sockets=[sock])
         except KeyboardInterrupt:  # uvicorn re-raises the Ctrl-C it shut down on: a normal stop
             pass
         print("npo serve: stopped", file=sys.stderr, flush=True)

@@ -5,6 +5,7 @@ procedures, with the helpers every router of `app.web.routes` shares."""
 from __future__ import annotations
 
 import datetime as dt
+import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -46,6 +47,8 @@ class Console:
     throttle: SignInThrottle = field(default_factory=SignInThrottle)
     signer: Signer | None = None
     """Signs the protocols the console issues (the station's signing: section; None: unsigned)."""
+    closing: threading.Event = field(init=False, default_factory=threading.Event)
+    """Set when the server shuts down: the event streams end."""
     manager: RunManager = field(init=False)
     sessions: Sessions = field(init=False)
     env: jinja2.Environment = field(init=False)

@@ -9,6 +9,7 @@ so a form the operator is typing into is not replaced unless its question change
 from __future__ import annotations
 
 import asyncio
+import time
 from collections.abc import AsyncIterator, Callable
 from typing import Any
 
@@ -19,7 +20,7 @@ from starlette.concurrency import run_in_threadpool
 
 from app.errors import NpoError
 from app.storage.store import RUN_STATUSES, Store
-from app.web.console import actor_of, checked_form, console_of, is_htmx, lang_of, see_other, session_of
+from app.web.console import actor_of, checked_form, console_of, current_session, is_htmx, lang_of, see_other, session_of
 from app.web.pages import PANELS
 from app.web.protocols import available, issued_designation
 from app.web.runs import ConsoleBusy
@@ -79,7 +80,10 @@ async def run_events(request: Request, run_id: int) -> AsyncIterator[ServerSentE
     version = -1
     results_version = -1
     results: dict[str, Any] | None = None
-    while not manager.stopping:
+    while not manager.stopping and not console.closing.is_set():
+        session = current_session(request)
+        if session is not None:
+            session.seen = time.monotonic()  # a page watching a run is not idle
         if await request.is_disconnected():
             return
         if manager.version != version:
