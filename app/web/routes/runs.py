@@ -15,12 +15,12 @@ from typing import Any
 
 from fastapi import APIRouter, HTTPException, Request
 from fastapi.responses import HTMLResponse, Response
-from fastapi.sse import EventSourceResponse, ServerSentEvent
 from starlette.concurrency import run_in_threadpool
 
 from app.errors import NpoError
 from app.storage.store import RUN_STATUSES, Store
 from app.web.console import actor_of, checked_form, console_of, current_session, is_htmx, lang_of, see_other, session_of
+from app.web.event_stream import event_stream
 from app.web.pages import PANELS
 from app.web.protocols import available, issued_designation
 from app.web.runs import ConsoleBusy
@@ -72,8 +72,12 @@ def run_panel(request: Request, run_id: int, name: str) -> Response:
     return HTMLResponse(panel_html(request, name, snap, results))
 
 
-@router.get("/runs/{run_id}/events", response_class=EventSourceResponse)
-async def run_events(request: Request, run_id: int) -> AsyncIterator[ServerSentEvent]:
+@router.get("/runs/{run_id}/events")
+async def run_events(request: Request, run_id: int) -> Response:
+    return event_stream(_panels(request, run_id))
+
+
+async def _panels(request: Request, run_id: int) -> AsyncIterator[tuple[str, str] | None]:
     console = console_of(request)
     manager = console.manager
     sent: dict[str, str] = {}
@@ -84,13 +88,11 @@ async def run_events(request: Request, run_id: int) -> AsyncIterator[ServerSentE
         session = current_session(request)
         if session is not None:
             session.seen = time.monotonic()  # a page watching a run is not idle
-        if await request.is_disconnected():
-            return
         if manager.version != version:
             version = manager.version
             snap = console.live_of(run_id)
             if snap is None or snap["finished"]:
-                yield ServerSentEvent(raw_data="finished", event="finished")
+                yield "finished", "finished"
                 return
             if snap["results_version"] != results_version or results is None:
                 results_version = snap["results_version"]
@@ -99,7 +101,9 @@ async def run_events(request: Request, run_id: int) -> AsyncIterator[ServerSentE
                 html = panel_html(request, name, snap, results)
                 if sent.get(name) != html:
                     sent[name] = html
-                    yield ServerSentEvent(raw_data=html, event=name)
+                    yield name, html
+        else:
+            yield None
         await asyncio.sleep(POLL_S)
 
 
