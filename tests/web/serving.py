@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-READY = re.compile(r"the console is at (http://\S+?)/ ")
+READY = re.compile(r"the console is at (https?://\S+?)/ ")
 
 
 @dataclass
