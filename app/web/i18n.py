@@ -201,6 +201,14 @@ TEXTS: dict[str, dict[str, str]] = {
         "en": "PREVIEW — the protocol is not issued: it has no number, is not signed and is not valid. "
         "It is issued with the button «Issue the protocol» on the run's page.",
     },
+    "protocol.issue_first": {
+        "ru": "Протокол прогона {run_id} ещё не выпущен: выпустите его на странице прогона",
+        "en": "The protocol of run {run_id} is not issued yet: issue it on the run's page",
+    },
+    "protocol.no_signature": {
+        "ru": "{designation} выпущен без подписи: у HTML нет подписи",
+        "en": "{designation} was issued unsigned: its HTML has no signature",
+    },
     "protocol.draft_number": {"ru": "(не выпущен)", "en": "(not issued)"},
     "protocol.issued": {"ru": "Выпущен", "en": "Issued"},
     "protocol.preview": {"ru": "Предварительный просмотр", "en": "Preview"},

@@ -94,11 +94,11 @@ def protocol_file(db_path: Path, run_id: int, lang: str, fmt: str) -> ProtocolFi
             files = found[1]
             if fmt == "html.p7s":
                 if files["html"].signature is None:
-                    raise NotIssued(f"{found[0]} was issued unsigned: its HTML has no signature")
+                    raise NotIssued(i18n.text("protocol.no_signature", lang).format(designation=found[0]))
                 return ProtocolFile(files["html"].signature, files["html"].file_name + ".p7s", True)
             return ProtocolFile(files[fmt].data, files[fmt].file_name, True)
         if fmt != "html":
-            raise NotIssued(f"the protocol of run {run_id} is not issued ({lang}): issue it on the run's page first")
+            raise NotIssued(i18n.text("protocol.issue_first", lang).format(run_id=run_id))
         return ProtocolFile(preview_html(store, run_id, lang), f"preview-run{run_id}.{lang}.html", False)
 
 
