@@ -68,7 +68,7 @@ def issued_files(store: Store, run_id: int, lang: str) -> tuple[str, dict[str, I
     return registry.designation(record.number, latest.revision), registry.files_of(store, latest.id)
 
 
-def issued_designation(db_path: Path, run_id: int, lang: str) -> str | None:
+def issued_designation(db_path: Path | str, run_id: int, lang: str) -> str | None:
     with Store(db_path) as store:
         found = issued_files(store, run_id, lang)
     return found[0] if found else None
@@ -84,7 +84,7 @@ def preview_html(store: Store, run_id: int, lang: str) -> bytes:
     return (head + body + "\n" + banner + rest).encode("utf-8")
 
 
-def protocol_file(db_path: Path, run_id: int, lang: str, fmt: str) -> ProtocolFile:
+def protocol_file(db_path: Path | str, run_id: int, lang: str, fmt: str) -> ProtocolFile:
     """``fmt`` (html, pdf, or html.p7s, the HTML's detached signature) as issued in ``lang``; the
     HTML's preview when the protocol is not issued (NotIssued for the others)."""
     with Store(db_path) as store:
@@ -102,7 +102,7 @@ def protocol_file(db_path: Path, run_id: int, lang: str, fmt: str) -> ProtocolFi
         return ProtocolFile(preview_html(store, run_id, lang), f"preview-run{run_id}.{lang}.html", False)
 
 
-def issue(db_path: Path, run_id: int, lang: str, signer: Signer | None, issued_by: str) -> Issued:
+def issue(db_path: Path | str, run_id: int, lang: str, signer: Signer | None, issued_by: str) -> Issued:
     """Issue the protocol of the run in ``lang`` (both formats), or find it issued and unchanged."""
     with Store(db_path) as store, tempfile.TemporaryDirectory(prefix="npo-protocol-") as folder:
         _finished(store, run_id)
