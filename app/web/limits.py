@@ -3,8 +3,8 @@
 A body beyond ``MAX_BODY_BYTES`` (the console's forms are a few hundred bytes; no page uploads a
 file) gets 413 before any route reads it; the body is read whole, within that cap, before the route
 runs. A field longer than its limit is refused with a message naming it: a device's serial number,
-an operator's or a user's name ``SHORT_CHARS``, any other text (an answer, a parameter's value, a
-password) ``TEXT_CHARS``.
+an operator's or a user's name ``SHORT_CHARS``, a parameter's value what `app.procedures.parameters`
+allows (a list of its longest), any other text (an answer, a password) ``TEXT_CHARS``.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ from typing import Any
 from starlette.datastructures import FormData
 
 from app.errors import NpoError
+from app.procedures.parameters import MAX_TEXT_LENGTH
 from app.web import i18n
 from app.web.security import Receive, Scope, Send
 
@@ -36,6 +37,8 @@ class FieldTooLong(NpoError):
 
 
 def field_limit(name: str) -> int:
+    if name.startswith("param."):
+        return MAX_TEXT_LENGTH
     return SHORT_CHARS if name in SHORT_FIELDS else TEXT_CHARS
 
 

@@ -21,6 +21,7 @@ import httpx
 import pytest
 from web.live import Live, serving
 
+from app.procedures.parameters import MAX_TEXT_LENGTH
 from app.web.accounts import Accounts
 from app.web.headers import CONTENT_SECURITY_POLICY
 from app.web.hosts import HostPolicy
@@ -177,7 +178,7 @@ def test_a_field_beyond_its_length_is_refused_by_its_name(tmp_path: Path) -> Non
     with serving(db) as live:
         browser = client(live)
         csrf = token(browser.get("/start").text)
-        for name, limit in (("device", 64), ("operator", 64), ("param.points", 2000)):
+        for name, limit in (("device", 64), ("operator", 64), ("param.points", MAX_TEXT_LENGTH)):
             long = "1" * (limit + 1)
             answer = browser.post("/start", data=start_form(csrf, **{name: long}))
             assert answer.status_code == 400 and f"«{name}»" in answer.text and str(limit) in answer.text, name
@@ -328,19 +329,52 @@ def test_an_event_stream_closed_by_its_client_or_cut_by_a_stop_leaves_no_traceba
 
 
 # ---------------------------------------------------------------------------------- the event loop
+LARGE_PLAN = """\
+schema: npo-procedure/1
+id: large_plan
+version: "1.0"
+title: {ru: "Большой план", en: "A large plan"}
+instruments: []
+parameters:
+  a: {value: [1], title: {ru: "A", en: "A"}}
+  b: {value: [1], title: {ru: "B", en: "B"}}
+steps:
+  - id: outer
+    kind: loop
+    matrix: {row: $a}
+    steps:
+      - id: inner
+        kind: loop
+        matrix: {column: $b}
+        steps:
+          - id: look
+            kind: instruction
+            text: {ru: "Посмотрите", en: "Look"}
+"""
+
+
 def test_a_large_plan_does_not_hold_up_other_requests(tmp_path: Path) -> None:
-    """A start whose plan is the largest the parameters allow is expanded off the event loop: other
-    requests are answered while it is."""
-    db = tmp_path / "npo.sqlite"
-    with serving(db) as live:
+    """A start whose plan has 20,000 steps (which held every request up for 4 s when it ran on the loop) is expanded off the event loop:
+    other requests are answered while it is."""
+    procedures = tmp_path / "procedures"
+    procedures.mkdir()
+    (procedures / "large_plan.yaml").write_text(LARGE_PLAN, encoding="utf-8")
+    with serving(tmp_path / "npo.sqlite", procedures_dir=procedures) as live:
         browser = client(live)
-        csrf = token(browser.get("/start").text)
-        large = "[" + ", ".join(str(n % 9) for n in range(1000)) + "]"
+        csrf = token(browser.get("/start?procedure=large_plan").text)
+        form = {
+            "csrf_token": csrf,
+            "procedure": "large_plan",
+            "device": "SN-7",
+            "operator": "Ivanov",
+            "param.a": "[" + ", ".join(str(n) for n in range(1000)) + "]",
+            "param.b": "[" + ", ".join(str(n) for n in range(20)) + "]",
+        }
         done = threading.Event()
         slow: list[httpx.Response] = []
 
         def post() -> None:
-            slow.append(client(live).post("/start", data=start_form(csrf, **{"param.points": large})))
+            slow.append(browser.post("/start", data=form))
             done.set()
 
         answered_meanwhile = 0
@@ -351,4 +385,5 @@ def test_a_large_plan_does_not_hold_up_other_requests(tmp_path: Path) -> None:
             if other.get("/static/console.css").status_code == 200 and not done.is_set():
                 answered_meanwhile += 1
         worker.join()
+        assert slow[0].status_code == 303, slow[0].text
         assert answered_meanwhile > 0, "no other request was answered while the plan was expanded"

@@ -186,18 +186,13 @@ def test_npo_serve_refuses_a_certificate_it_cannot_use(tmp_path: Path, capsys: p
 
 
 # ---------------------------------------------------------------------------------- in Chromium
-def test_dns_rebinding_and_framing_are_refused_in_chromium(tmp_path: Path) -> None:
-    if not CHROMIUM.exists():
-        if os.environ.get("CI"):
-            pytest.fail(f"{CHROMIUM} is missing")
-        pytest.skip(f"{CHROMIUM} is missing")
-    playwright_api = pytest.importorskip("playwright.sync_api")
-    with serving(tmp_path / "npo.sqlite") as live, playwright_api.sync_playwright() as playwright:
-        # the attacker's name resolves to this machine, as after a rebinding
+def test_dns_rebinding_and_framing_are_refused_in_chromium(tmp_path: Path, browser: Any) -> None:
+    with serving(tmp_path / "npo.sqlite") as live:
+        # a Chromium of its own, where the attacker's name resolves to this machine, as after a rebinding
         rule = "--host-resolver-rules=MAP rebound.example 127.0.0.1"
-        browser = playwright.chromium.launch(executable_path=str(CHROMIUM), args=[*CHROMIUM_ARGS, rule])
+        rebinding = browser.browser_type.launch(executable_path=str(CHROMIUM), args=[*CHROMIUM_ARGS, rule])
         try:
-            page = browser.new_page()
+            page = rebinding.new_page()
             messages: list[str] = []
             page.on("console", lambda message: messages.append(message.text))
             rebound = page.goto(f"http://rebound.example:{live.port}/start")
@@ -211,7 +206,7 @@ def test_dns_rebinding_and_framing_are_refused_in_chromium(tmp_path: Path) -> No
             assert own is not None and own.status == 200
             page.wait_for_load_state("networkidle")
             assert not [m for m in messages if "Content Security Policy" in m], messages
-            other = browser.new_page()  # another site's page, under no policy of the console's
+            other = rebinding.new_page()  # another site's page, under no policy of the console's
             other.on("console", lambda message: messages.append(message.text))
             other.set_content(f'<iframe id="console" src="{live.url}/start"></iframe>')
             other.wait_for_timeout(500)
@@ -219,6 +214,6 @@ def test_dns_rebinding_and_framing_are_refused_in_chromium(tmp_path: Path) -> No
             assert framed.count() == 0, "the console is never shown in a frame"
             assert any("frame-ancestors" in m for m in messages), messages
         finally:
-            browser.close()
+            rebinding.close()
     with sqlite3.connect(tmp_path / "npo.sqlite") as conn:
         assert conn.execute("SELECT COUNT(*) FROM runs").fetchone()[0] == 0
