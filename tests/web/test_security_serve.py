@@ -9,6 +9,7 @@ import ipaddress
 import os
 import sqlite3
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -82,8 +83,12 @@ def test_a_protocol_is_issued_by_a_post_signed_and_a_get_only_looks(
     (tmp_path / "p.html.p7s").write_bytes(signature.content)
     for name in ("p.pdf", "p.html"):
         capsys.readouterr()
-        status = main(["report", "--verify", str(tmp_path / name), "--db", str(db), "--certificate", str(cert)])
-        assert status == 0, capsys.readouterr()
+        command = ["report", "--verify", str(tmp_path / name), "--db", str(db), "--certificate", str(cert)]
+        # in a thread of its own, as at a terminal: pyHanko's validation runs an event loop of its own,
+        # which it cannot in this thread while the suite's Playwright keeps one running here
+        with ThreadPoolExecutor(1) as thread:
+            status = thread.submit(main, command).result()
+        assert status == 0, capsys.readouterr().err
 
 
 def test_a_protocol_issued_by_a_signed_in_user_is_recorded_as_theirs(lab: tuple[Path, Path, Path, Campaign]) -> None:
