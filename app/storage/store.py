@@ -17,9 +17,11 @@ from typing import Any
 
 from app.errors import NpoError
 from app.storage.connection import Connection, Row, StorageError, connect, is_server, shown, transaction
+from app.storage.ownership import RunOwnership, owners_of
 
 FINISHED_STATES = ("passed", "failed", "skipped")
 RUN_STATUSES = ("running", "interrupted", "passed", "failed", "aborted")
+FINAL_STATUSES = ("passed", "failed", "aborted")
 
 
 def count_states(states: Iterable[str]) -> dict[str, int]:
@@ -119,20 +121,6 @@ def inserted(conn: Connection, sql: str, args: Sequence[Any]) -> int:
     return int(conn.execute(f"{sql} RETURNING id", args).fetchone()[0])
 
 
-def _process_alive(pid: int | None, host: str | None) -> bool:
-    if pid is None:
-        return False
-    if host != socket.gethostname():
-        return True  # a process on another machine: it cannot be checked from here
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
 class StationBusy(NpoError):
     """The station already has a run going, recorded in the database (another process's, perhaps)."""
 
@@ -142,7 +130,10 @@ class StationBusy(NpoError):
 
 
 class Store:
-    """One results database. Writes are explicit transactions; readers may run beside a writer."""
+    """One results database. Writes are explicit transactions; readers may run beside a writer.
+
+    The runs this store creates or claims are owned by it (`app.storage.ownership`) until they end,
+    are interrupted or the store is closed."""
 
     clock: Callable[[], str] = staticmethod(now_iso)
     """What the write methods stamp their records with: now, or (forwarding a journal) when the
@@ -153,8 +144,10 @@ class Store:
         """A SQLite file, or a lab server's ``postgresql://`` URL; `shown` prints it without a password."""
         self.conn = connect(self.path, create=create)
         self._writer: int | None = None
+        self.owners: RunOwnership = owners_of(self.path, self.conn)
 
     def close(self) -> None:
+        self.owners.close()
         self.conn.close()
 
     def __enter__(self) -> Store:
@@ -188,6 +181,17 @@ class Store:
     # --- runs -----------------------------------------------------------------------------------
 
     def create_run(self, info: RunInfo, instruments: Iterable[InstrumentInfo]) -> int:
+        """Record a new run, owned by this store from before it is committed: no other process ever
+        sees it running without an owner."""
+        claimed: list[int] = []
+        try:
+            return self._create_run(info, instruments, claimed)
+        except BaseException:
+            for run_id in claimed:
+                self.owners.release(run_id)
+            raise
+
+    def _create_run(self, info: RunInfo, instruments: Iterable[InstrumentInfo], claimed: list[int]) -> int:
         with self.write() as conn:
             procedure_id = self._ensure(
                 conn,
@@ -244,6 +248,8 @@ class Store:
                     info.run_uuid or str(uuid.uuid4()),
                 ),
             )
+            self.owners.claim(run_id)
+            claimed.append(run_id)
             for instrument in instruments:
                 instrument_id = self._ensure(
                     conn,
@@ -276,23 +282,44 @@ class Store:
             conn.execute("UPDATE runs SET status = 'interrupted', pid = NULL WHERE id = ?", (row["id"],))
 
     def claim_run(self, run_id: int) -> None:
-        """Mark an interrupted run as running again in this process (for resume)."""
-        with self.write() as conn:
-            row = conn.execute("SELECT station_id, parent_run_id FROM runs WHERE id = ?", (run_id,)).fetchone()
-            if row is not None and row["station_id"] is not None and row["parent_run_id"] is None:
-                self._free_station(conn, row["station_id"], resuming=run_id)
-            conn.execute(
-                "UPDATE runs SET status = 'running', finished = NULL, pid = ?, host = ? WHERE id = ?",
-                (os.getpid(), socket.gethostname(), run_id),
-            )
+        """Own an interrupted run and mark it running again in this process (for resume); `RunOwned`
+        while another process runs it, an `NpoError` when it has ended."""
+        self.owners.claim(run_id)
+        try:
+            with self.write() as conn:
+                row = conn.execute(
+                    "SELECT status, station_id, parent_run_id FROM runs WHERE id = ?", (run_id,)
+                ).fetchone()
+                if row is None:
+                    raise StorageError(f"{shown(self.path)}: there is no run {run_id}")
+                if row["status"] in FINAL_STATUSES:
+                    raise NpoError(f"run {run_id} is {row['status']}: only an interrupted run can be resumed")
+                if row["station_id"] is not None and row["parent_run_id"] is None:
+                    self._free_station(conn, row["station_id"], resuming=run_id)
+                conn.execute(
+                    "UPDATE runs SET status = 'running', finished = NULL, pid = ?, host = ? WHERE id = ?",
+                    (os.getpid(), socket.gethostname(), run_id),
+                )
+        except BaseException:
+            self.owners.release(run_id)
+            raise
 
     def finish_run(self, run_id: int, status: str) -> None:
-        if status not in RUN_STATUSES:
-            raise ValueError(f"unknown run status {status!r}")
+        if status not in FINAL_STATUSES:
+            raise ValueError(f"a run ends passed, failed or aborted, not {status!r}")
         with self.write() as conn:
             conn.execute(
                 "UPDATE runs SET status = ?, finished = ?, pid = NULL WHERE id = ?", (status, self.clock(), run_id)
             )
+        self.owners.release(run_id, finished=True)
+
+    def interrupt_run(self, run_id: int) -> None:
+        """The run stops where it is, resumable (a graceful stop: SIGTERM, the console shutting down)."""
+        try:
+            with self.write() as conn:
+                conn.execute("UPDATE runs SET status = 'interrupted', pid = NULL WHERE id = ?", (run_id,))
+        finally:
+            self.owners.release(run_id)
 
     def log(self, run_id: int, kind: str, message: str, step_id: int | None = None) -> None:
         with self.write() as conn:
@@ -302,7 +329,8 @@ class Store:
             )
 
     def run_status(self, row: Row) -> str:
-        if row["status"] == "running" and not _process_alive(row["pid"], row["host"]):
+        """The stored status, but ``interrupted`` for a run recorded running that no process owns."""
+        if row["status"] == "running" and not self.owners.held(int(row["id"])):
             return "interrupted"
         return str(row["status"])
 

@@ -401,7 +401,7 @@ class RunManager:
             for run_id in reversed(list(live.chain)):
                 try:
                     live.store.log(run_id, "error", f"the console's run stopped on an error: {live.crash}")
-                    live.store.finish_run(run_id, "interrupted")
+                    live.store.interrupt_run(run_id)
                 except Exception as again:
                     print(f"npo serve: run {run_id} could not be marked interrupted: {again}", flush=True)
         finally:

@@ -64,8 +64,8 @@ def test_the_run_ends_clearly_and_nothing_stored_is_lost(tmp_path: Path, how: st
         assert stored == finished and len(finished) >= 9, "every step reported finished is stored, no other"
 
         with Store(db) as store:
-            # "running" while this process, which held the run, lives; "interrupted" once it has gone
-            assert store.show_run(run_id)["status"] == "running" and store.show_run(run_id)["finished"] is None
+            # the store that owned the run is closed: nobody owns it, so it is interrupted
+            assert store.show_run(run_id)["status"] == "interrupted" and store.show_run(run_id)["finished"] is None
             session = Session(
                 store, Bench(station, simulator.simulated_operator(), "en"), calibration_override=NO_STAGE1
             )

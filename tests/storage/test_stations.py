@@ -7,8 +7,6 @@ from __future__ import annotations
 
 import json
 import re
-import subprocess
-import sys
 import threading
 from dataclasses import replace
 from pathlib import Path
@@ -67,12 +65,6 @@ def info(station_id: str | None, device: str = "SN-1") -> RunInfo:
     )
 
 
-def dead_pid() -> int:
-    child = subprocess.Popen([sys.executable, "-c", "pass"])
-    child.wait()
-    return child.pid
-
-
 def test_one_run_at_a_time_on_a_station(database: Path | str) -> None:
     with Store(database) as store:
         first = store.create_run(info("bench-a"), [])
@@ -87,7 +79,7 @@ def test_one_run_at_a_time_on_a_station(database: Path | str) -> None:
             store.conn.execute("UPDATE runs SET station_id = 'bench-a' WHERE id = ?", (other,))
         store.finish_run(first, "passed")
         second = store.create_run(info("bench-a"), [])
-        store.conn.execute("UPDATE runs SET pid = ? WHERE id = ?", (dead_pid(), second))
+        store.owners.release(second)  # as the system does when the owner's process dies
         third = store.create_run(info("bench-a"), [])
         assert store.show_run(second)["status"] == "interrupted", "the run of a process gone is interrupted"
         with pytest.raises(StationBusy, match=f"running run {third}"):
