@@ -29,7 +29,18 @@ START_TIMEOUT_S = 30.0
 def simulator_process(
     *, seed: int = 1, trimmed: bool = False, lang: str = "en", folder: Path | None = None
 ) -> Iterator[Path]:
-    """Start `npo sim`, yield the station file it wrote, stop it (SIGTERM, then kill) afterwards."""
+    """Start `npo sim`, yield the station file it wrote, stop it (SIGTERM, then kill) afterwards.
+
+    The simulator also stops by itself when this process ends, however it ends (SIGKILL included): it
+    watches its standard input, a pipe whose only writing end this process holds, and the system
+    closes that end with the process (``npo sim --until-stdin-closes``). A pipe rather than
+    ``prctl(PR_SET_PDEATHSIG)``: the death signal fires when the *thread* that started the child ends,
+    and a console's runs live in threads; the pipe ends only with the process, needs no code between
+    fork and exec (``preexec_fn`` is unsafe once threads run), and lets the simulator stop cleanly
+    (its servers shut down) rather than be killed. Nothing else holds that end: it is not inherited
+    by the programs this process starts, and the one pool of processes here (the accuracy study)
+    spawns rather than forks.
+    """
     with contextlib.ExitStack() as stack:
         where = folder or Path(stack.enter_context(tempfile.TemporaryDirectory()))
         station_file = where / "simulator-station.yaml"
@@ -47,12 +58,13 @@ def simulator_process(
             str(seed),
             "--lang",
             lang,
+            "--until-stdin-closes",
         ] + (["--trimmed"] if trimmed else [])
         log = stack.enter_context(tempfile.TemporaryFile(mode="w+"))
         # a session of its own: Ctrl-C at the terminal interrupts the run, whose teardown still needs
         # the simulator, not the simulator itself
         process = subprocess.Popen(
-            command, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, start_new_session=True
+            command, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.PIPE, start_new_session=True
         )
         try:
             deadline = time.monotonic() + START_TIMEOUT_S
@@ -63,6 +75,8 @@ def simulator_process(
                 time.sleep(0.05)
             yield station_file
         finally:
+            assert process.stdin is not None
+            process.stdin.close()
             process.send_signal(signal.SIGTERM)
             try:
                 process.wait(10)

@@ -3,13 +3,20 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
+import signal
 import sys
-from collections.abc import Sequence
+import threading
+from collections.abc import Iterator, Sequence
+from types import FrameType
 
 from app import __version__
 from app.cli import bench, calc, db, demo, history, keys, report, run, serve, sim, study, sync, uncertainty, users
+from app.engine.controls import Stopped
 from app.errors import NpoError
+
+EXIT_TERMINATED = 128 + signal.SIGTERM
 
 COMMAND_MODULES = (calc, run, bench, sim, demo, serve, users, keys, report, history, study, uncertainty, db, sync)
 
@@ -23,6 +30,31 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+@contextlib.contextmanager
+def stop_on_sigterm() -> Iterator[None]:
+    """While the command runs, SIGTERM stops it gracefully: `Stopped` is raised where the main thread
+    is, so a run records its current step as interrupted, is torn down (the platform stopped) and left
+    resumable, and its simulator is stopped; the exit status is 143, as for a process SIGTERM killed.
+    Another SIGTERM meanwhile does not interrupt that stop. (`npo sim` and the console's server take
+    the signal over while they run; the server hands it back here when it has shut down.)"""
+    stopping = False
+
+    def stop(signum: int, frame: FrameType | None) -> None:
+        nonlocal stopping
+        if not stopping:
+            stopping = True
+            raise Stopped("SIGTERM")
+
+    if threading.current_thread() is not threading.main_thread():
+        yield  # a command called from a thread (a test): signals reach only the main thread
+        return
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -30,7 +62,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
-        return int(args.handler(args) or 0)
+        with stop_on_sigterm():
+            return int(args.handler(args) or 0)
+    except Stopped as stopped:
+        print(f"npo: stopped ({stopped})", file=sys.stderr)
+        return EXIT_TERMINATED
     except NpoError as error:
         print(f"npo: {error}", file=sys.stderr)
         return error.exit_status

@@ -12,8 +12,9 @@ The run lives in the server: closing the browser does not stop it, and a reload 
 shows the same run. On 127.0.0.1 (the default) nobody signs in; on any other address every page
 needs an account. The console answers only to the names it is served under (127.0.0.1, localhost,
 [::1], the address it is bound to, and each --allowed-host); with --certfile and --keyfile it serves
-HTTPS (docs/console.md, Security). Ctrl-C stops the server; an active run is torn down (platform stopped, SA1 to
-«a») and left interrupted, to be resumed from the list of runs.
+HTTPS (docs/console.md, Security). Ctrl-C or SIGTERM stops the server (SIGTERM: exit status 143); an
+active run is torn down (platform stopped, SA1 to «a»), its current step recorded as interrupted, and
+left interrupted, to be resumed from the list of runs.
 """
 
 from __future__ import annotations
@@ -192,5 +193,6 @@ def _serve(args: argparse.Namespace) -> int:
             server.run(sockets=[sock])
         except KeyboardInterrupt:  # uvicorn re-raises the Ctrl-C it shut down on: a normal stop
             pass
-        print("npo serve: stopped", file=sys.stderr, flush=True)
+        finally:  # a SIGTERM it shut down on comes back as `Stopped`: exit status 143, the simulator stopped
+            print("npo serve: stopped", file=sys.stderr, flush=True)
     return 0

@@ -79,6 +79,12 @@ def register(commands: argparse._SubParsersAction) -> None:
     sim.add_argument(
         "--trimmed", action="store_true", help="start with every trim knob at its target, as after stage 1"
     )
+    sim.add_argument(
+        "--until-stdin-closes",
+        action="store_true",
+        help="also stop when standard input closes: the program that started the simulator holds it open "
+        "and the simulator ends with it, however it ends",
+    )
     sim.set_defaults(handler=_sim)
 
 
@@ -146,6 +152,15 @@ def serve(
     return 0
 
 
+def _watch_stdin(stop: threading.Event) -> None:
+    """Set ``stop`` when standard input reaches its end (its writer closed it or is gone)."""
+    try:
+        while sys.stdin.buffer.read(4096):
+            pass
+    finally:
+        stop.set()
+
+
 def _sim(args: argparse.Namespace) -> int:
     stop = threading.Event()
 
@@ -153,6 +168,8 @@ def _sim(args: argparse.Namespace) -> int:
         stop.set()
 
     previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+    if args.until_stdin_closes:
+        threading.Thread(target=_watch_stdin, args=(stop,), name="stdin-watch", daemon=True).start()
     try:
         return serve(args, stop)
     finally:

@@ -22,6 +22,14 @@ class RunAborted(Exception):
     check goes on (`on_fail: continue`, its default), asks (`ask`) or stops the run (`abort`)."""
 
 
+class Stopped(BaseException):
+    """The process is stopping (SIGTERM, the console shutting down): the run stops where it is, its
+    current step recorded as interrupted, the bench torn down, and it stays resumable.
+
+    A BaseException, as KeyboardInterrupt is: the engine records operator and driver errors as a
+    step's outcome, but this must pass through all of that."""
+
+
 class Controls:
     """Requests from outside the run's thread (a web button, a signal), honoured at checkpoints."""
 

@@ -7,7 +7,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from app.engine.controls import Controls, Interrupted, RunAborted
+from app.engine.controls import Controls, Interrupted, RunAborted, Stopped
 from app.engine.events import (
     Decision,
     DecisionAsked,
@@ -77,9 +77,12 @@ class Engine:
                 self.store.log(self.run_id, "warning", f"the progress display failed: {error!r}")
 
     def run(self) -> RunResult:
+        """Every occurrence not yet finished, in order; `Stopped` leaves the run interrupted (torn
+        down, its lock released) and is raised again for the caller to end the process."""
         finished = self.store.finished_steps(self.run_id)
         self.attempts = self.store.attempts(self.run_id)
         status = "passed"
+        stopped: Stopped | None = None
         try:
             for index, occurrence in enumerate(self.plan, start=1):
                 self.values.bind(occurrence)
@@ -90,9 +93,16 @@ class Engine:
         except RunAborted as reason:
             status = "aborted"
             self.store.log(self.run_id, "abort", str(reason) or "aborted by the operator")
+        except Stopped as stop:
+            status, stopped = "interrupted", stop
         finally:
             self.teardown()
         counts = count_states(self.store.final_states(self.run_id).values())
+        if stopped is not None:
+            self.store.log(self.run_id, "interrupt", f"stopped ({stopped}): the run is interrupted, to be resumed")
+            self.store.interrupt_run(self.run_id)
+            self.emit(RunFinished(self.run_id, status, counts))
+            raise stopped
         if status != "aborted" and (counts.get("failed") or counts.get("error")):
             status = "failed"
         self.store.finish_run(self.run_id, status)
@@ -153,6 +163,8 @@ class Engine:
                     tuple(record.measurements),
                 )
             )
+            if outcome.stopped is not None:
+                raise outcome.stopped
             if outcome.operator_gone:
                 raise RunAborted(f"{occurrence.path}: {record.note}")
             if record.state == "aborted":
@@ -204,6 +216,10 @@ class Engine:
             return Outcome(StepRecord("aborted", note=note))
         except KeyboardInterrupt:
             return Outcome(StepRecord("aborted", note="interrupted at the terminal (Ctrl-C)"))
+        except Stopped as stop:
+            if KINDS[occurrence.step.kind].includes:
+                raise  # the included run recorded its own step as interrupted
+            return Outcome(StepRecord("aborted", note=f"interrupted: {stop}"), stopped=stop)
         except OperatorAbort as gone:
             return Outcome(StepRecord("aborted", note=f"the operator gave no answer: {gone}"), operator_gone=True)
         except DriverError as error:

@@ -13,6 +13,7 @@ from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
+from app.engine.controls import Stopped
 from app.engine.events import RunEvent
 from app.engine.plan import Occurrence
 from app.engine.values import Values
@@ -125,6 +126,8 @@ class Outcome:
     units: dict[str, str] = field(default_factory=dict)
     operator_gone: bool = False
     """The operator's input ended (EOF, an exhausted script): the run cannot go on."""
+    stopped: Stopped | None = None
+    """The process is stopping: the step is recorded as interrupted, then the run stops."""
 
 
 @dataclass(frozen=True)

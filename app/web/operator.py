@@ -16,8 +16,8 @@ console's abort button) does the same to a step's question and then answers the 
 question (``engine.paused``, ``engine.on_error``) with ``abort``, so the run ends as the engine ends
 an aborted run: torn down, the step and the run recorded as aborted. `cancel` makes every question
 raise `OperatorAbort` (the operator is gone). `stop` (the server is shutting down) raises
-`ServerStopping`, which no layer catches: the engine tears down and the run is left unfinished, so it
-can be resumed.
+`ServerStopping`, the engine's `Stopped`: the engine records the step as interrupted, tears down and
+leaves the run interrupted, to be resumed.
 """
 
 from __future__ import annotations
@@ -29,18 +29,18 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
-from app.engine.controls import Interrupted
+from app.engine.controls import Interrupted, Stopped
 from drivers.operator import Lang, OperatorAbort, Question, _DialogueOperator
 
 AnswerHook = Callable[[str | None, Question, object, str | None], None]
 """Called with (user, question, raw answer, refusal reason or None) after each answer is judged."""
 
 
-class ServerStopping(BaseException):
-    """The console is shutting down: the run stops where it is and stays resumable.
+class ServerStopping(Stopped):
+    """The console is shutting down: the run stops where it is and stays resumable."""
 
-    A BaseException on purpose: the engine catches operator and driver errors to record them as
-    the step's outcome, but this must pass through all of that (its teardown still runs)."""
+    def __init__(self) -> None:
+        super().__init__("the console is shutting down")
 
 
 @dataclass(frozen=True)

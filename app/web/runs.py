@@ -20,7 +20,7 @@ from typing import Any
 
 import yaml
 
-from app.engine.controls import Controls
+from app.engine.controls import Controls, Stopped
 from app.engine.events import (
     Decision,
     DecisionAsked,
@@ -392,8 +392,8 @@ class RunManager:
             result = live.session.run(live.procedure, live.run_id)
             live.counts = result.counts
             final = result.status
-        except ServerStopping:
-            final = "interrupted"
+        except Stopped:
+            final = "interrupted"  # the engine recorded the step and the run as interrupted
         except BaseException as error:
             live.crash = f"{type(error).__name__}: {error}"
             traceback.print_exc()

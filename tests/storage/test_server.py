@@ -29,8 +29,16 @@ def test_every_migration_has_its_postgresql_form_of_the_same_number_and_name() -
     assert server == sqlite, "migrations/postgresql/ holds one file of each name, no more"
     assert [n for n, _ in migrations("postgresql")] == [n for n, _ in migrations("sqlite")]
     for name in sqlite:
-        tables = set(re.findall(r"CREATE TABLE (\w+)", (folder / name).read_text(encoding="utf-8")))
-        assert tables == set(re.findall(r"CREATE TABLE (\w+)", (folder / "postgresql" / name).read_text("utf-8")))
+        assert created((folder / name).read_text(encoding="utf-8")) == created(
+            (folder / "postgresql" / name).read_text("utf-8")
+        )
+
+
+def created(script: str) -> set[str]:
+    """The tables a migration creates; not one that only rebuilds a table under a name of its own (SQLite
+    cannot alter a CHECK: it copies the table and renames the copy, where the server alters it)."""
+    rebuilt = set(re.findall(r"ALTER TABLE (\w+) RENAME TO", script))
+    return set(re.findall(r"CREATE TABLE (\w+)", script)) - rebuilt
 
 
 def tables(url: str) -> set[str]:
@@ -176,6 +184,7 @@ def test_the_roles_of_docs_lab_server_md(postgres: Cluster, tmp_path: Path) -> N
         for statement in (
             "UPDATE measurements SET value = 0",
             "DELETE FROM steps",
+            "UPDATE steps SET state = 'passed'",
             "UPDATE runs SET operator = 'someone else'",
             "DELETE FROM runs",
             "INSERT INTO npo_schema (version, applied) VALUES (99, 'x')",
