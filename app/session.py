@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import datetime as dt
 import json
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -20,12 +21,12 @@ from app.engine.events import Listener
 from app.engine.plan import Occurrence, parameters_of
 from app.errors import NpoError
 from app.procedures.check import calibration_fields
-from app.procedures.loader import load
+from app.procedures.loader import included, load
 from app.procedures.model import Procedure
 from app.procedures.nodes import ProcedureError
 from app.procedures.stand_limits import stand_limit_problems
 from app.station import Instruments, Station, open_instruments
-from app.storage.store import InstrumentInfo, RunInfo, Store
+from app.storage.store import IncludedProcedure, InstrumentInfo, RunInfo, Store
 from drivers.errors import DriverError
 from drivers.protocols import Operator
 
@@ -154,6 +155,12 @@ class Session:
                 station_id=self.bench.station.station_id,
                 calibration_run_id=calibration.run_id if calibration is not None else None,
                 calibration_override=calibration.override if calibration is not None else None,
+                includes=tuple(
+                    IncludedProcedure(
+                        key, child.id, child.version, child.title.get(self.bench.lang), child.text, child.source
+                    )
+                    for key, child in included(procedure)
+                ),
             ),
             _instrument_infos(self.bench, names),
         )
@@ -180,9 +187,18 @@ class Session:
             override=self.calibration_override,
         )
 
-    def reopen(self, procedure: Procedure) -> None:
-        """Open the instruments of a resumed run (its record already lists them)."""
-        self.bench.open(all_instruments(procedure))
+    def resume(self, run_id: int) -> Procedure:
+        """Own an interrupted run again and open its instruments; its procedure, from the texts stored
+        with it, to `run`. `RunOwned` if another process runs it."""
+        procedure = resumable(self.store, run_id)
+        self.store.claim_run(run_id)
+        try:
+            self.bench.open(all_instruments(procedure))
+        except BaseException:
+            self.store.interrupt_run(run_id)
+            raise
+        self.store.log(run_id, "resume", f"resumed by process {os.getpid()}")
+        return procedure
 
     def run(self, procedure: Procedure, run_id: int) -> RunResult:
         row = self.store.run_row(run_id)
@@ -235,12 +251,20 @@ class Session:
         return self.run(child, child_id).status
 
 
-def resumable(store: Store, run_id: int) -> Procedure:
-    """The procedure of an interrupted run, from the text stored with it; a finished run is refused."""
-    info = store.show_run(run_id)
-    if info["status"] != "interrupted":
-        raise NpoError(f"run {run_id} is {info['status']}: only an interrupted run can be resumed")
-    if info["parent_run_id"] is not None:
-        raise NpoError(f"run {run_id} is a stage of campaign run {info['parent_run_id']}: resume that run")
+def stored_procedure(store: Store, run_id: int) -> Procedure:
+    """The procedure a run follows, from the texts stored with it (its own and those of the stages it
+    includes), never from the files on disk, which may have changed since it started."""
     row = store.run_row(run_id)
-    return load(row["procedure_path"], text=row["procedure_text"])
+    return load(row["procedure_path"], text=row["procedure_text"], includes=store.included_texts(run_id))
+
+
+def resumable(store: Store, run_id: int) -> Procedure:
+    """The procedure of an interrupted run (`stored_procedure`); a finished or running run, or a
+    campaign's stage (resume the campaign), is refused."""
+    row = store.run_row(run_id)
+    status = store.run_status(row)
+    if status != "interrupted":
+        raise NpoError(f"run {run_id} is {status}: only an interrupted run can be resumed")
+    if row["parent_run_id"] is not None:
+        raise NpoError(f"run {run_id} is a stage of campaign run {row['parent_run_id']}: resume that run")
+    return stored_procedure(store, run_id)

@@ -207,8 +207,7 @@ def _resume(args: argparse.Namespace) -> int:
         procedure = resumable(store, args.run_id)
         with bench_for(args, procedure) as bench:
             session = Session(store, bench, listener=TerminalProgress(quiet=args.quiet))
-            store.claim_run(args.run_id)
-            session.reopen(procedure)
+            procedure = session.resume(args.run_id)
             print(f"run {args.run_id} resumed: {procedure.id} {procedure.version}")
             result = session.run(procedure, args.run_id)
             _summary(store, args.run_id)

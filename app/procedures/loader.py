@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -148,10 +149,12 @@ def parse(text: str, source: str) -> Procedure:
     )
 
 
-def load(path: str | Path, text: str | None = None) -> Procedure:
+def load(path: str | Path, text: str | None = None, *, includes: Mapping[str, str] | None = None) -> Procedure:
     """Parse and check a procedure (and the procedures a campaign includes) before anything runs.
 
-    ``text`` stands in for the file's content: a resumed run reloads exactly what it started with.
+    ``text`` stands in for the file's content, and ``includes`` (the including step's id → text;
+    ``stage1/sub`` for an include of an include) for the included files': a resumed run reloads
+    exactly what it started with and reads no file at all.
     """
     path = Path(path)
     procedure = parse(read_text(path, "procedure file") if text is None else text, str(path))
@@ -159,6 +162,16 @@ def load(path: str | Path, text: str | None = None) -> Procedure:
     for step in procedure.walk():
         if KINDS[step.kind].includes:
             child_path = path.parent / step.spec["file"]
+            if includes is not None:
+                if step.id not in includes:
+                    raise ProcedureError(
+                        [(step.where, f"the run's record holds no text of {step.spec['file']}, which this step runs")]
+                    )
+                inner = {
+                    key.partition("/")[2]: value for key, value in includes.items() if key.startswith(f"{step.id}/")
+                }
+                children[step.id] = load(child_path, includes[step.id], includes=inner)
+                continue
             if not child_path.is_file():
                 raise ProcedureError([(step.where, f"the procedure file {child_path} does not exist")])
             children[step.id] = load(child_path)
@@ -174,3 +187,11 @@ def load(path: str | Path, text: str | None = None) -> Procedure:
     if problems:
         raise ProcedureError(problems)
     return procedure
+
+
+def included(procedure: Procedure, prefix: str = "") -> Iterator[tuple[str, Procedure]]:
+    """The procedures ``procedure`` includes, deepest last, each with its key for `load`'s ``includes``."""
+    for step_id, child in procedure.children.items():
+        key = f"{prefix}{step_id}"
+        yield key, child
+        yield from included(child, f"{key}/")

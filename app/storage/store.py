@@ -76,6 +76,19 @@ class StepRecord:
 
 
 @dataclass(frozen=True)
+class IncludedProcedure:
+    """A procedure a run includes (a campaign's stage), kept as its text was when the run started."""
+
+    step_path: str
+    """The including step's id; an include of an include: ``stage1/sub``."""
+    name: str
+    version: str
+    title: str
+    text: str
+    source: str
+
+
+@dataclass(frozen=True)
 class RunInfo:
     procedure_name: str
     procedure_version: str
@@ -104,6 +117,7 @@ class RunInfo:
     """The stage-1 run whose calibration this run converts its voltages with (app.calibration_chain)."""
     calibration_override: str | None = None
     """The operator's written reason where that calibration was taken against the rules."""
+    includes: Sequence[IncludedProcedure] = ()
 
 
 @dataclass(frozen=True)
@@ -191,18 +205,17 @@ class Store:
                 self.owners.release(run_id)
             raise
 
+    def _procedure_id(self, conn: Connection, name: str, version: str, title: str, text: str) -> int:
+        return self._ensure(
+            conn,
+            "procedures",
+            {"name": name, "version": version, "title": title, "text": text, "sha256": sha256_text(text)},
+        )
+
     def _create_run(self, info: RunInfo, instruments: Iterable[InstrumentInfo], claimed: list[int]) -> int:
         with self.write() as conn:
-            procedure_id = self._ensure(
-                conn,
-                "procedures",
-                {
-                    "name": info.procedure_name,
-                    "version": info.procedure_version,
-                    "title": info.procedure_title,
-                    "text": info.procedure_text,
-                    "sha256": sha256_text(info.procedure_text),
-                },
+            procedure_id = self._procedure_id(
+                conn, info.procedure_name, info.procedure_version, info.procedure_title, info.procedure_text
             )
             device_id = self._ensure(conn, "devices", {"serial": info.device_serial})
             conn.execute("UPDATE devices SET type = ? WHERE id = ?", (info.device_type, device_id))
@@ -250,6 +263,16 @@ class Store:
             )
             self.owners.claim(run_id)
             claimed.append(run_id)
+            for include in info.includes:
+                conn.execute(
+                    "INSERT INTO run_includes (run_id, step_path, procedure_id, source) VALUES (?, ?, ?, ?)",
+                    (
+                        run_id,
+                        include.step_path,
+                        self._procedure_id(conn, include.name, include.version, include.title, include.text),
+                        include.source,
+                    ),
+                )
             for instrument in instruments:
                 instrument_id = self._ensure(
                     conn,
@@ -333,6 +356,17 @@ class Store:
         if row["status"] == "running" and not self.owners.held(int(row["id"])):
             return "interrupted"
         return str(row["status"])
+
+    def included_texts(self, run_id: int) -> dict[str, str]:
+        """The texts of the procedures the run includes, by including step (`RunInfo.includes`)."""
+        return {
+            row[0]: row[1]
+            for row in self.conn.execute(
+                "SELECT i.step_path, p.text FROM run_includes i JOIN procedures p ON p.id = i.procedure_id "
+                "WHERE i.run_id = ?",
+                (run_id,),
+            )
+        }
 
     def run_row(self, run_id: int) -> Row:
         row: Row | None = self.conn.execute(

@@ -32,10 +32,9 @@ from app.engine.events import (
 )
 from app.engine.plan import Occurrence, expand, parameters_of
 from app.errors import NpoError
-from app.procedures.loader import load
 from app.procedures.model import Procedure
 from app.procedures.parameters import ParameterError, override_value
-from app.session import Bench, Session, resumable, trims
+from app.session import Bench, Session, resumable, stored_procedure, trims
 from app.station import Station
 from app.steps.kind import LiveView
 from app.steps.registry import KINDS
@@ -355,8 +354,8 @@ class RunManager:
             controls = Controls()
             session = Session(store, bench, controls=controls)
             try:
-                store.claim_run(run_id)
-                session.reopen(procedure)
+                self._prepare_simulator(procedure)
+                procedure = session.resume(run_id)
             except BaseException:
                 bench.close()
                 store.close()
@@ -420,7 +419,7 @@ class RunManager:
         if progress is not None:
             return progress
         row = live.store.run_row(run_id)
-        procedure = live.procedure if run_id == live.run_id else load(row["procedure_path"], text=row["procedure_text"])
+        procedure = live.procedure if run_id == live.run_id else stored_procedure(live.store, run_id)
         plan = expand(procedure, json.loads(row["parameters_json"]))
         loop_id, cells = _cells(plan)
         loop_step = next((s for s in procedure.walk() if s.id == loop_id and s.steps), None) if loop_id else None

@@ -69,8 +69,7 @@ def test_the_run_ends_clearly_and_nothing_stored_is_lost(tmp_path: Path, how: st
             session = Session(
                 store, Bench(station, simulator.simulated_operator(), "en"), calibration_override=NO_STAGE1
             )
-            store.claim_run(run_id)
-            session.reopen(procedure)
+            procedure = session.resume(run_id)
             result = session.run(procedure, run_id)
             session.bench.close()
             paths = [s["path"] for s in store.show_run(run_id)["steps"]]
