@@ -112,6 +112,7 @@ class Session:
         self.calibration_override = calibration_override
         """The operator's written reason to start a run without a calibration the rules accept
         (app.calibration_chain); it holds for every stage this session starts."""
+        self._resumed = False
 
     def start(
         self,
@@ -198,9 +199,14 @@ class Session:
             self.store.interrupt_run(run_id)
             raise
         self.store.log(run_id, "resume", f"resumed by process {os.getpid()}")
+        self._resumed = True
         return procedure
 
-    def run(self, procedure: Procedure, run_id: int) -> RunResult:
+    def run(self, procedure: Procedure, run_id: int, *, resumed: bool | None = None) -> RunResult:
+        """Run (or go on with) ``run_id``; ``resumed`` (default: this session `resume`d it) sets the
+        state the next steps rely on again before the first of them."""
+        if resumed is None:
+            resumed, self._resumed = self._resumed, False
         row = self.store.run_row(run_id)
         site = self.bench.station.site
         parameters = json.loads(row["parameters_json"])
@@ -224,6 +230,7 @@ class Session:
             listener=self.listener,
             controls=self.controls,
             run_child=self._run_child,
+            resumed=resumed,
         )
         return engine.run()
 
@@ -238,6 +245,7 @@ class Session:
         if existing:
             child_id = existing[-1]["run_id"]
             self.store.claim_run(child_id)
+            self.store.log(child_id, "resume", f"resumed with campaign run {parent.run_id}")
         else:
             row = self.store.run_row(parent.run_id)
             child_id = self.start(
@@ -248,7 +256,7 @@ class Session:
                 parent_run_id=parent.run_id,
                 device_type=row["device_type"],
             )
-        return self.run(child, child_id).status
+        return self.run(child, child_id, resumed=parent.take_reestablishment()).status
 
 
 def stored_procedure(store: Store, run_id: int) -> Procedure:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Literal, Protocol, runtime_checkable
+from typing import Any, Literal, Protocol, runtime_checkable
 
 from drivers.vocabulary import Pointing, Sa1Position, Sensor, Spindle
 
@@ -80,6 +80,19 @@ class SafeState(Protocol):
     safe_priority: int
 
     def make_safe(self) -> None: ...
+
+
+@runtime_checkable
+class Restorable(Protocol):
+    """An instrument that reports the physical state it has established and can set that state back
+    exactly: a simulated one, whose world a fresh simulator does not have (the device's attitude, its
+    trim knobs). A resumed run then goes on in the state an uninterrupted one would be in. Without
+    it, resume calls the action that set the state again (a manual instrument asks the operator)."""
+
+    def established(self) -> dict[str, Any]:
+        """The state now, as JSON-able data for `reestablish`."""
+
+    def reestablish(self, state: Mapping[str, Any]) -> None: ...
 
 
 @runtime_checkable

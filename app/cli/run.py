@@ -258,7 +258,13 @@ def _runs_show(args: argparse.Namespace) -> int:
         print(f"  calibration: {used}{override}")
     for step in info["steps"]:
         note = step["error"] or step["note"]
-        print(f"  {step['path']:<36} {step['kind']:<11} {step['state']:<8} {note}")
+        state = step["state"] + (" (superseded: its group was restarted)" if step["superseded_by"] else "")
+        print(f"  {step['path']:<36} {step['kind']:<11} {state:<8} {note}")
+    for restart in info["restarts"]:
+        print(
+            f"  restarted {restart['group_path']} at {restart['at']} (interrupted at {restart['interrupted']}; "
+            f"{restart['superseded']} attempts superseded)"
+        )
     for m in info["measurements"]:
         if m["verdict"] is not None:
             print(

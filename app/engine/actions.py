@@ -14,8 +14,8 @@ from app.engine.plan import Occurrence
 from app.maths.reference import reference_azimuth_deg
 from app.procedures.model import Step
 from app.steps.kind import Context, Outcome, Produced, text_of
-from app.storage.store import StepRecord
-from drivers.protocols import Conditions, DividingHead, Gyrocompass, Platform, Quadrant, Stand, Switch
+from app.storage.store import Established, StepRecord, StoredState
+from drivers.protocols import Conditions, DividingHead, Gyrocompass, Platform, Quadrant, Restorable, Stand, Switch
 from drivers.vocabulary import POINTINGS, SA1_POSITIONS, SENSORS, SPINDLES, Sa1Position, Spindle
 
 
@@ -34,6 +34,9 @@ class Action:
     """Argument name → "number" or the allowed words joined by "|"."""
     outputs: dict[str, str] | None = None
     main: str | None = None
+    establishes: str | None = None
+    """The key of the state it sets on the bench (`app.storage.store.Established`): a resumed run
+    sets the last of each key again. None: it sets nothing later steps rely on (a reading)."""
 
 
 def _sa1_position(driver: Switch, value: Sa1Position, args: dict[str, Any]) -> dict[str, Any]:
@@ -96,7 +99,16 @@ def _quadrant_angle(driver: Quadrant, value: None, args: dict[str, Any]) -> dict
 ACTIONS: dict[tuple[str, str], Action] = {
     (a.instrument, a.name): a
     for a in (
-        Action("sa1", "position", "set", _sa1_position, value=SA1_POSITIONS, outputs={"position": ""}, main="position"),
+        Action(
+            "sa1",
+            "position",
+            "set",
+            _sa1_position,
+            value=SA1_POSITIONS,
+            outputs={"position": ""},
+            main="position",
+            establishes="sa1",
+        ),
         Action(
             "stand",
             "position",
@@ -104,6 +116,7 @@ ACTIONS: dict[tuple[str, str], Action] = {
             _stand_position,
             args={"psi_deg": "number", "theta_deg": "number", "phi_deg": "number"},
             outputs={"psi_deg": "deg", "theta_deg": "deg", "phi_deg": "deg", "from_verniers": ""},
+            establishes="stand",
         ),
         Action(
             "dividing_head",
@@ -113,6 +126,7 @@ ACTIONS: dict[tuple[str, str], Action] = {
             value=SPINDLES,
             outputs={"spindle": ""},
             main="spindle",
+            establishes="dividing_head.spindle",
         ),
         Action(
             "dividing_head",
@@ -121,9 +135,17 @@ ACTIONS: dict[tuple[str, str], Action] = {
             _head_mount,
             args={"axis": "|".join(SENSORS), "pointing": "|".join(POINTINGS)},
             outputs={"axis": "", "pointing": ""},
+            establishes="dividing_head.mount",
         ),
         Action(
-            "dividing_head", "angle", "set", _head_angle, value="number", outputs={"angle_deg": "deg"}, main="angle_deg"
+            "dividing_head",
+            "angle",
+            "set",
+            _head_angle,
+            value="number",
+            outputs={"angle_deg": "deg"},
+            main="angle_deg",
+            establishes="dividing_head.angle",
         ),
         Action(
             "dus_conditions",
@@ -132,6 +154,7 @@ ACTIONS: dict[tuple[str, str], Action] = {
             _conditions,
             args={"delay_s": "number", "noise_v": "number"},
             outputs={"delay_s": "s", "noise_v": "V"},
+            establishes="dus_conditions",
         ),
         Action("platform", "stop", "set", _platform_stop, outputs={"angle_deg": "deg"}, main="angle_deg"),
         Action(
@@ -164,19 +187,47 @@ def produced_by(step: Step) -> Produced | None:
     return Produced(action.main is not None, frozenset(action.outputs or {}) - {action.main})
 
 
+def established_by(step: Step) -> str | None:
+    """The key of the state the action a step names sets (None: it sets none)."""
+    action = ACTIONS.get((step.spec.get("instrument", ""), step.spec.get("action", "")))
+    return action.establishes if action is not None else None
+
+
 def run_action(occurrence: Occurrence, ctx: Context) -> Outcome:
-    """Call the step's action on its instrument: its outputs are what the step produces."""
+    """Call the step's action on its instrument: its outputs are what the step produces, and the state
+    it sets is recorded with how to set it again (and what a `Restorable` instrument reports of it)."""
     spec = occurrence.step.spec
     action = ACTIONS[(spec["instrument"], spec["action"])]
     if spec.get("text"):
         ctx.operator.show(text_of(spec["text"], occurrence, ctx))
     value = ctx.values.resolve(occurrence, spec.get("value"))
     args = ctx.values.resolve(occurrence, spec.get("args") or {})
-    outputs = action.call(ctx.instruments[action.instrument], value, args)
+    driver = ctx.instruments[action.instrument]
+    outputs = action.call(driver, value, args)
     produced: dict[str, Any] = {}
     units: dict[str, str] = {}
     for key, output in outputs.items():
         slot = "" if key == action.main else key
         produced[slot] = output
         units[slot] = (action.outputs or {}).get(key, "")
-    return Outcome(StepRecord("passed"), produced, units)
+    established = None
+    if action.establishes is not None:
+        data: dict[str, Any] = {"action": action.name, "value": value, "args": args}
+        if isinstance(driver, Restorable):
+            data["instrument"] = driver.established()
+        established = Established(action.establishes, action.instrument, False, data)
+    return Outcome(StepRecord("passed"), produced, units, established=established)
+
+
+def reestablish_action(stored: StoredState, ctx: Context) -> str:
+    """Set a recorded state again: a `Restorable` instrument from what it reported, else by the same
+    action with the same value and arguments (a manual instrument asks the operator, who confirms)."""
+    data = stored.state.data
+    action = ACTIONS[(stored.state.instrument, data["action"])]
+    driver = ctx.instruments[action.instrument]
+    if "instrument" in data and isinstance(driver, Restorable):
+        driver.reestablish(data["instrument"])
+    else:
+        action.call(driver, data["value"], data["args"])
+    setting = data["value"] if data["value"] is not None else ", ".join(f"{k} {v}" for k, v in data["args"].items())
+    return f"{action.instrument}.{action.name} {setting}".rstrip()

@@ -7,19 +7,23 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from app.engine import resumption
 from app.engine.controls import Controls, Interrupted, RunAborted, Stopped
 from app.engine.events import (
     Decision,
     DecisionAsked,
     DecisionMade,
+    GroupRestarted,
     Listener,
     RunEvent,
     RunFinished,
+    StateReestablished,
     StepFinished,
     StepStarted,
 )
 from app.engine.plan import Occurrence, expand
 from app.engine.values import MissingValue, Values, from_measurements, to_measurements
+from app.errors import NpoError
 from app.procedures.model import Procedure
 from app.steps.kind import Context, Outcome
 from app.steps.registry import KINDS
@@ -27,6 +31,11 @@ from app.storage.store import StepRecord, Store, count_states, now_iso
 from drivers.errors import DriverError
 from drivers.operator import OperatorAbort
 from drivers.protocols import Instrument, Operator, SafeState
+
+
+class NotReestablished(NpoError):
+    """A state the next steps rely on could not be set again (an instrument does not answer, the
+    operator did not confirm): the run stays interrupted, to be resumed when it can be."""
 
 
 @dataclass
@@ -53,8 +62,12 @@ class Engine:
         listener: Listener | None = None,
         controls: Controls | None = None,
         run_child: Callable[[Occurrence, Engine], str] | None = None,
+        resumed: bool = False,
     ) -> None:
+        """``resumed``: the run (or the campaign it is a stage of) is resumed in a new process: before
+        its first step, the state the next steps rely on is set again (`app.engine.resumption`)."""
         self.procedure, self.store, self.run_id = procedure, store, run_id
+        self.reestablish_pending = resumed
         self.instruments, self.operator, self.lang = instruments, operator, lang
         self.device_serial = device_serial
         self.listener: Listener = listener or (lambda event: None)
@@ -79,10 +92,11 @@ class Engine:
     def run(self) -> RunResult:
         """Every occurrence not yet finished, in order; `Stopped` leaves the run interrupted (torn
         down, its lock released) and is raised again for the caller to end the process."""
-        finished = self.store.finished_steps(self.run_id)
+        finished = self._restart_interrupted_group(self.store.finished_steps(self.run_id))
         self.attempts = self.store.attempts(self.run_id)
         status = "passed"
         stopped: Stopped | None = None
+        unset: NotReestablished | None = None
         try:
             for index, occurrence in enumerate(self.plan, start=1):
                 self.values.bind(occurrence)
@@ -95,19 +109,67 @@ class Engine:
             self.store.log(self.run_id, "abort", str(reason) or "aborted by the operator")
         except Stopped as stop:
             status, stopped = "interrupted", stop
+        except NotReestablished as failure:
+            status, unset = "interrupted", failure
         finally:
             self.teardown()
         counts = count_states(self.store.final_states(self.run_id).values())
-        if stopped is not None:
-            self.store.log(self.run_id, "interrupt", f"stopped ({stopped}): the run is interrupted, to be resumed")
+        if status == "interrupted":
+            why = f"stopped ({stopped})" if stopped is not None else str(unset)
+            self.store.log(self.run_id, "interrupt", f"{why}: the run is interrupted, to be resumed")
             self.store.interrupt_run(self.run_id)
             self.emit(RunFinished(self.run_id, status, counts))
-            raise stopped
+            if stopped is not None:
+                raise stopped
+            assert unset is not None, "interrupted by one or the other"
+            raise unset
         if status != "aborted" and (counts.get("failed") or counts.get("error")):
             status = "failed"
         self.store.finish_run(self.run_id, status)
         self.emit(RunFinished(self.run_id, status, counts))
         return RunResult(self.run_id, status, counts)
+
+    def _restart_interrupted_group(self, finished: dict[str, int]) -> dict[str, int]:
+        """Supersede what was done of the group the run was interrupted in, so it restarts from its
+        first step; the finished steps that remain."""
+        first = resumption.interrupted_group(self.plan, finished, self.store.final_states(self.run_id))
+        if first is None:
+            return finished
+        superseded = self.store.restart_group(self.run_id, first.group, first.path)
+        self.operator.show(resumption.text(self.lang, "restarted", group=first.group, path=first.path))
+        self.emit(GroupRestarted(self.run_id, first.group, first.path, superseded))
+        return self.store.finished_steps(self.run_id)
+
+    def take_reestablishment(self) -> bool:
+        """Hand the setting again of the state over to an included run, whose steps come next."""
+        pending, self.reestablish_pending = self.reestablish_pending, False
+        return pending
+
+    def _reestablish(self, index: int) -> None:
+        """The bench made safe (a run killed mid-series leaves a real platform turning), then the
+        states the next steps rely on set again, in the order they were set (`app.engine.resumption`)."""
+        self.reestablish_pending = False
+        self.teardown()
+        states = resumption.to_reestablish(
+            self.store.established_states(self.store.campaign_runs(self.run_id)),
+            self.run_id,
+            self.procedure.instruments,
+            resumption.set_by_themselves(self.plan[index - 1 :]),
+            self.instruments,
+        )
+        if not states:
+            return
+        self.operator.show(resumption.text(self.lang, "setting"))
+        for stored in states:
+            reestablish = KINDS[stored.kind].reestablish
+            assert reestablish is not None, "to_reestablish keeps the kinds that can"
+            try:
+                what = reestablish(stored, self.ctx)
+            except (DriverError, OperatorAbort) as error:
+                raise NotReestablished(f"{stored.path}: {stored.state.key} could not be set again: {error}") from None
+            self.store.log(self.run_id, "resume", f"set again: {what}, as {stored.path} (run {stored.run_id}) left it")
+            self.operator.show(resumption.text(self.lang, "set", what=what, path=stored.path))
+            self.emit(StateReestablished(self.run_id, stored.state.key, stored.path, what))
 
     def _run_child(self, occurrence: Occurrence) -> str:
         if self.run_child is None:
@@ -126,6 +188,8 @@ class Engine:
         while True:
             if self._checkpoint_between_steps(index, occurrence) == "skip":
                 return
+            if self.reestablish_pending and not KINDS[step.kind].includes:
+                self._reestablish(index)  # an included run, whose steps come next, does it itself
             self.emit(
                 StepStarted(
                     self.run_id,
@@ -140,6 +204,7 @@ class Engine:
             started, clock = now_iso(), time.monotonic()
             outcome = self._attempt(occurrence)
             record = outcome.record
+            record.established = outcome.established
             name = step.spec.get("name")
             if outcome.produced is not None and name:
                 limited = {m.name for m in record.measurements}
@@ -244,6 +309,7 @@ class Engine:
         if choice == "abort":
             raise RunAborted(f"{occurrence.path}: {note}, then aborted")
         self.store.log(self.run_id, "resume", f"{occurrence.path}: the operator chose {choice}")
+        self.reestablish_pending = True  # the teardown undid what the next steps rely on (SA1 at «a»)
         if choice == "skip":
             self._skip(index, occurrence, note)
         return choice

@@ -95,14 +95,47 @@ class DecisionMade:
 
 
 @dataclass(frozen=True)
+class GroupRestarted:
+    """A resumed run restarts the group it was interrupted in from its first step: the attempts made
+    in it so far are superseded (kept, never counted)."""
+
+    run_id: int
+    group: str
+    interrupted: str
+    """The step the run had reached."""
+    superseded: int
+
+
+@dataclass(frozen=True)
+class StateReestablished:
+    """Before it goes on, a resumed (or continued) run has set again a state the next steps rely on."""
+
+    run_id: int
+    key: str
+    path: str
+    """The step that had set it."""
+    what: str
+
+
+@dataclass(frozen=True)
 class RunFinished:
     run_id: int
     status: str
+    """passed, failed, aborted, or interrupted (the process is stopping: it can be resumed)."""
     counts: Mapping[str, int]
     """State → how many steps ended in it (their last attempt)."""
 
 
 RunEvent = (
-    StepStarted | StepFinished | SeriesProgressed | TripSeen | ReadingTaken | DecisionAsked | DecisionMade | RunFinished
+    StepStarted
+    | StepFinished
+    | SeriesProgressed
+    | TripSeen
+    | ReadingTaken
+    | DecisionAsked
+    | DecisionMade
+    | GroupRestarted
+    | StateReestablished
+    | RunFinished
 )
 Listener = Callable[[RunEvent], None]

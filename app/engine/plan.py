@@ -2,7 +2,8 @@
 
 Loops expand here (their lists are fixed once the parameters are), so a run knows from the start
 that it is at step k of N and at position k of 72, and every occurrence has a path such as
-`positions[12].series` that the database keys its records by.
+`positions[12].series` that the database keys its records by, and the group it runs in (the unit a
+resumed run restarts: a loop's iteration, or a `group` step).
 """
 
 from __future__ import annotations
@@ -16,6 +17,8 @@ from typing import Any
 from app.errors import NpoError
 from app.procedures.model import Procedure, Ref, Step, Where
 
+GROUP = "group"
+"""The kind of step that only marks its steps as a group (`app.steps.group`)."""
 MAX_OCCURRENCES = 100_000
 """Steps one run may lay out: stage 3 of the method has 865 (72 positions of a dozen steps); a plan
 over a hundred times longer is a mistake, or an attack on the console, and only ties the server up."""
@@ -49,6 +52,10 @@ class Occurrence:
     path: str
     step: Step
     loops: tuple[LoopPosition, ...]
+    group: str = ""
+    """The group it runs in: steps that must run together in one physical state, restarted from the
+    first when a run resumes in their middle. The outermost `group` step around it (its path), else
+    the innermost loop iteration (``positions[5]``); "" for a step that is a unit of its own."""
 
     @property
     def scopes(self) -> tuple[str, ...]:
@@ -108,7 +115,10 @@ def _count(step: Step, parameters: Mapping[str, Any]) -> int:
 
 
 def _size(steps: tuple[Step, ...], parameters: Mapping[str, Any]) -> int:
-    return sum(_count(step, parameters) * _size(step.steps, parameters) if step.kind == "loop" else 1 for step in steps)
+    return sum(
+        (_count(step, parameters) if step.kind == "loop" else 1) * _size(step.steps, parameters) if step.steps else 1
+        for step in steps
+    )
 
 
 def _iterations(step: Step, parameters: Mapping[str, Any]) -> list[dict[str, Any]]:
@@ -132,17 +142,21 @@ def expand(procedure: Procedure, parameters: Mapping[str, Any]) -> list[Occurren
         raise PlanTooLong(max(sizes, key=lambda item: item[0])[1].where, total)
     plan: list[Occurrence] = []
 
-    def visit(steps: tuple[Step, ...], prefix: str, loops: tuple[LoopPosition, ...]) -> None:
+    def visit(steps: tuple[Step, ...], prefix: str, loops: tuple[LoopPosition, ...], group: str, marked: bool) -> None:
+        """``marked``: inside a `group` step, which stays the group of everything in it."""
         for step in steps:
             path = f"{prefix}{step.id}"
-            if not step.steps:  # a step without a body of its own (all but a loop) runs as it is
-                plan.append(Occurrence(path, step, loops))
+            if not step.steps:  # a step without a body of its own (all but a loop or a group) runs as it is
+                plan.append(Occurrence(path, step, loops, group))
+                continue
+            if step.kind == GROUP:  # its steps, once, under its path; it scopes no values
+                visit(step.steps, path + ".", loops, group if marked else path, True)
                 continue
             iterations = _iterations(step, parameters)
             for index, bindings in enumerate(iterations, start=1):
                 scope = f"{path}[{index}]"
                 position = LoopPosition(step.id, index, len(iterations), scope, bindings)
-                visit(step.steps, scope + ".", loops + (position,))
+                visit(step.steps, scope + ".", loops + (position,), group if marked else scope, marked)
 
-    visit(procedure.steps, "", ())
+    visit(procedure.steps, "", (), "", False)
     return plan

@@ -3,18 +3,20 @@
 - every step attempt that did not pass, but a ``check`` out of its limits (that is a result, and the
   results tables show it), with the reason the operator gave or the error, and whether it was retried;
 - the operator's notes on steps that passed;
-- the run log's warnings, pauses, resumptions, aborts and errors (its retries and skips are the
-  attempts above, told once).
+- the groups of steps a resumed run restarted from their first step, and when (the attempts made in
+  them before are kept in the record but superseded: neither results nor deviations);
+- the run log's warnings, pauses, interruptions, resumptions, aborts and errors (its retries and
+  skips are the attempts above, told once).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from app.reports.runs import StageRun
 from app.steps.registry import KINDS
 
-LOG_KINDS = ("warning", "note", "pause", "resume", "abort", "error")
+LOG_KINDS = ("warning", "note", "pause", "interrupt", "resume", "abort", "error")
 
 
 @dataclass(frozen=True)
@@ -44,23 +46,38 @@ class LogEntry:
 
 
 @dataclass(frozen=True)
+class Restart:
+    """A group a resumed run restarted from its first step."""
+
+    run_id: int
+    group: str
+    interrupted: str
+    """The step the run had reached when it was interrupted."""
+    at: str
+    superseded: int
+    """How many attempts made in the group before were superseded."""
+
+
+@dataclass(frozen=True)
 class Deviations:
     steps: list[StepDeviation]
     notes: list[Note]
     log: list[LogEntry]
+    restarts: list[Restart] = field(default_factory=list)
 
     @property
     def empty(self) -> bool:
-        return not (self.steps or self.notes or self.log)
+        return not (self.steps or self.notes or self.log or self.restarts)
 
 
 def deviations(runs: list[StageRun]) -> Deviations:
-    steps, notes, log = [], [], []
+    steps, notes, log, restarts = [], [], [], []
     for run in runs:
+        current = [step for step in run.info["steps"] if step["superseded_by"] is None]
         last = {}
-        for step in run.info["steps"]:
+        for step in current:
             last[step["path"]] = max(last.get(step["path"], 0), step["attempt"])
-        for step in run.info["steps"]:
+        for step in current:
             reason = step["error"] or step["note"]
             if step["state"] == "passed":
                 if step["note"]:
@@ -83,4 +100,8 @@ def deviations(runs: list[StageRun]) -> Deviations:
             for entry in run.info["log"]
             if entry["kind"] in LOG_KINDS
         )
-    return Deviations(steps, notes, log)
+        restarts.extend(
+            Restart(run.run_id, row["group_path"], row["interrupted"], row["at"], row["superseded"])
+            for row in run.info["restarts"]
+        )
+    return Deviations(steps, notes, log, restarts)

@@ -1,17 +1,25 @@
 """`adjust`: read, show, let the operator turn a trim resistor, until the reading is within its
-limits (or ``max_tries`` trims); the final reading with ``.tries`` and ``.initial``."""
+limits (or ``max_tries`` trims); the final reading with ``.tries`` and ``.initial``. The trims it
+leaves are the device's state from then on: a resumed run sets them back (or has them confirmed)."""
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
+from app.engine.controls import RunAborted
 from app.engine.events import ReadingTaken
 from app.engine.plan import Occurrence
 from app.procedures import fields as f
 from app.procedures.model import Step
 from app.steps.kind import LIMITS, Checker, Context, LiveView, Outcome, Produced, Scope, StepKind, limits, verdict
-from app.storage.store import Measurement, StepRecord
+from app.storage.store import Established, Measurement, StepRecord, StoredState
+from drivers.protocols import Restorable
 from drivers.vocabulary import RESISTORS, VOLTMETERS
+
+TRIMS = "trims"
+"""The station name of the trim resistors, and the key of the state the trims are: the device's own,
+which holds for every stage after the one that trimmed it."""
 
 
 def produces(step: Step) -> Produced:
@@ -58,7 +66,38 @@ def run(occurrence: Occurrence, ctx: Context) -> Outcome:
         readings={spec["instrument"]: readings},
         note="" if result == "pass" else f"not within limits after {tries} trims",
     )
-    return Outcome(record, {"tries": tries, "initial": initial, "": value}, {"initial": spec["unit"]})
+    state: dict[str, Any] = {"resistor": resistor}
+    if isinstance(trims, Restorable):
+        state["instrument"] = trims.established()
+    return Outcome(
+        record,
+        {"tries": tries, "initial": initial, "": value},
+        {"initial": spec["unit"]},
+        established=Established(TRIMS, TRIMS, True, state),
+    )
+
+
+def reestablish(stored: StoredState, ctx: Context) -> str:
+    """The trims as the last adjust step left them: set back on an instrument that can (a simulated
+    device's knobs), else the operator confirms nobody has turned them since (declined: the run stops)."""
+    trims = ctx.trims()
+    data = stored.state.data
+    label = RESISTORS.get(data["resistor"], data["resistor"])
+    if "instrument" in data and isinstance(trims, Restorable):
+        trims.reestablish(data["instrument"])
+        return TRIMS
+    prompt = _TEXTS[ctx.lang if ctx.lang in _TEXTS else "en"].format(path=stored.path, resistor=label)
+    if not ctx.operator.confirm(prompt, key="resume.trims"):
+        raise RunAborted(f"the operator could not confirm the trims as {stored.path} left them")
+    return f"{TRIMS} (confirmed by the operator)"
+
+
+_TEXTS = {
+    "en": "Resuming: the trim resistors must be as step {path} left them ({resistor} last). "
+    "Nobody has turned them since?",
+    "ru": "Продолжение прогона: подстроечные резисторы должны быть такими, как их оставил шаг {path} "
+    "(последним — {resistor}). Их никто не поворачивал?",
+}
 
 
 KIND = StepKind(
@@ -78,4 +117,6 @@ KIND = StepKind(
     check=check,
     run=run,
     live=LiveView("adjust.html", ReadingTaken),
+    establishes=lambda step: TRIMS,
+    reestablish=reestablish,
 )

@@ -20,7 +20,7 @@ from app.engine.values import Values
 from app.procedures import fields as f
 from app.procedures.fields import FieldType
 from app.procedures.model import Procedure, Step, Text, Where
-from app.storage.store import StepRecord
+from app.storage.store import Established, StepRecord, StoredState
 from drivers.protocols import Instrument, Operator, Platform, Trims, Voltmeter
 
 LIMITS: dict[str, FieldType] = {
@@ -128,6 +128,8 @@ class Outcome:
     """The operator's input ended (EOF, an exhausted script): the run cannot go on."""
     stopped: Stopped | None = None
     """The process is stopping: the step is recorded as interrupted, then the run stops."""
+    established: Established | None = None
+    """The state the step set, that later steps rely on: recorded with it, set again on resume."""
 
 
 @dataclass(frozen=True)
@@ -147,6 +149,10 @@ def _nothing(step: Step) -> Produced | None:
 
 
 def _no_checks(checker: Checker, step: Step, scope: Scope) -> None:
+    return None
+
+
+def _no_state(step: Step) -> str | None:
     return None
 
 
@@ -174,6 +180,14 @@ class StepKind:
     live: LiveView | None = None
     rotation_s: Callable[[Occurrence, Values], float] | None = None
     """How long it turns the platform, from its values known before the run (`app.engine.estimate`)."""
+    establishes: Callable[[Step], str | None] = _no_state
+    """The key of the state the step sets (`Outcome.established`), known before it runs."""
+    sets_only: bool = False
+    """It sets its state and reads nothing: a resumed run whose next steps begin with such steps
+    leaves their states for them to set, rather than setting them once more first."""
+    reestablish: Callable[[StoredState, Context], str] | None = None
+    """Sets a state a step of the kind recorded again (a resumed run, a continued pause); what was
+    set, for the run's log."""
 
     def allowed_keys(self) -> list[str]:
         return sorted({"id", "kind", "title", *self.fields} | ({"steps"} if self.body else set()))

@@ -131,7 +131,8 @@ def calibration_history(
     quantity: str | None = None,
     period: Period = Period(),
 ) -> list[CalibrationEntry]:
-    """Every calibration in the period, oldest first per device, sensor and quantity."""
+    """Every calibration in the period, oldest first per device, sensor and quantity; one recorded by
+    an attempt a restart superseded does not count."""
     _check_choice(sensor, SENSORS, "sensor")
     _check_choice(quantity, QUANTITIES, "quantity")
     where, args = ["1 = 1"], []
@@ -148,7 +149,8 @@ def calibration_history(
     rows = store.conn.execute(
         "SELECT c.run_id, c.device_id, c.sensor, c.quantity, c.phase, c.value, c.unit, c.uncertainty, c.created, "
         "d.serial AS device, r.operator, r.station_id FROM calibrations c JOIN devices d ON d.id = c.device_id "
-        f"JOIN runs r ON r.id = c.run_id WHERE {' AND '.join(where)} "
+        "JOIN runs r ON r.id = c.run_id JOIN steps s ON s.id = c.step_id AND s.superseded_by IS NULL "
+        f"WHERE {' AND '.join(where)} "
         "ORDER BY d.serial, c.sensor, c.quantity, c.created, c.id",
         args,
     ).fetchall()
@@ -208,8 +210,10 @@ def _previous_after(store: Store, partition: tuple[int, str, str], created: str)
     """The latest ``after`` result before ``created``: one look-up on the (device, sensor, quantity,
     phase, created) index."""
     row = store.conn.execute(
-        "SELECT value, run_id FROM calibrations WHERE device_id = ? AND sensor = ? AND quantity = ? "
-        "AND phase = 'after' AND created < ? ORDER BY created DESC, id DESC LIMIT 1",
+        "SELECT value, run_id FROM calibrations c WHERE device_id = ? AND sensor = ? AND quantity = ? "
+        "AND phase = 'after' AND created < ? "
+        "AND NOT EXISTS (SELECT 1 FROM steps s WHERE s.id = c.step_id AND s.superseded_by IS NOT NULL) "
+        "ORDER BY created DESC, id DESC LIMIT 1",
         (*partition, created),
     ).fetchone()
     return (row[0], row[1]) if row else None

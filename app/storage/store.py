@@ -8,7 +8,7 @@ import os
 import socket
 import threading
 import uuid
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
@@ -61,6 +61,31 @@ class Calibration:
     phase: str = "after"
 
 
+@dataclass(frozen=True)
+class Established:
+    """A state a step set on the bench or the device, that the steps after it rely on."""
+
+    key: str
+    """What it is the state of: ``sa1``, ``stand``, ``dividing_head.mount``, ``trims``; resume sets
+    the last of each key again."""
+    instrument: str
+    lasting: bool
+    """The device's own (its trims): it holds for every stage after, not only the one that set it."""
+    data: Mapping[str, Any]
+    """How to set it again (JSON): what the step kind that set it needs for that."""
+
+
+@dataclass(frozen=True)
+class StoredState:
+    """An `Established` as recorded, with the step that set it."""
+
+    state: Established
+    run_id: int
+    step_id: int
+    path: str
+    kind: str
+
+
 @dataclass
 class StepRecord:
     """Everything one attempt of a step produced, committed in one transaction."""
@@ -73,6 +98,7 @@ class StepRecord:
     events: Sequence[tuple[str, str, float]] = ()
     calibrations: list[Calibration] = field(default_factory=list)
     log: list[tuple[str, str]] = field(default_factory=list)
+    established: Established | None = None
 
 
 @dataclass(frozen=True)
@@ -446,6 +472,18 @@ class Store:
                     "INSERT INTO run_log (run_id, step_id, kind, message, at) VALUES (?, ?, ?, ?, ?)",
                     [(run_id, step_id, kind, message, self.clock()) for kind, message in record.log],
                 )
+            if record.established is not None:
+                state = record.established
+                conn.execute(
+                    "INSERT INTO step_states (step_id, key, instrument, lasting, state_json) VALUES (?, ?, ?, ?, ?)",
+                    (
+                        step_id,
+                        state.key,
+                        state.instrument,
+                        int(state.lasting),
+                        json.dumps(state.data, ensure_ascii=False, sort_keys=True),
+                    ),
+                )
         return step_id
 
     def final_states(self, run_id: int) -> dict[str, str]:
@@ -453,12 +491,76 @@ class Store:
         return {row["path"]: row["state"] for row in self._latest_attempts(run_id)}
 
     def _latest_attempts(self, run_id: int) -> list[Row]:
+        """Each step's latest attempt that a restart has not superseded: the one every count reads."""
         return self.conn.execute(
-            "SELECT s.path, s.id, s.state FROM steps s WHERE s.run_id = ? AND s.attempt = "
-            "(SELECT MAX(attempt) FROM steps t WHERE t.run_id = s.run_id AND t.path = s.path) "
+            "SELECT s.path, s.id, s.state FROM steps s WHERE s.run_id = ? AND s.superseded_by IS NULL AND "
+            "s.attempt = (SELECT MAX(attempt) FROM steps t WHERE t.run_id = s.run_id AND t.path = s.path "
+            "AND t.superseded_by IS NULL) "
             "ORDER BY (SELECT MIN(id) FROM steps u WHERE u.run_id = s.run_id AND u.path = s.path)",
             (run_id,),
         ).fetchall()
+
+    def restart_group(self, run_id: int, group: str, interrupted: str) -> int:
+        """Mark every attempt made so far in ``group`` (the steps under ``group.``) superseded by its
+        restart, in one transaction: kept, never counted again. How many were."""
+        prefix = f"{group}."
+        with self.write() as conn:
+            restart_id = inserted(
+                conn,
+                "INSERT INTO group_restarts (run_id, group_path, interrupted, at) VALUES (?, ?, ?, ?)",
+                (run_id, group, interrupted, now_iso()),
+            )
+            attempts = conn.execute(
+                "SELECT id, path FROM steps WHERE run_id = ? AND superseded_by IS NULL", (run_id,)
+            ).fetchall()
+            superseded = [(restart_id, row["id"]) for row in attempts if str(row["path"]).startswith(prefix)]
+            conn.executemany("UPDATE steps SET superseded_by = ? WHERE id = ?", superseded)
+        return len(superseded)
+
+    def group_restarts(self, run_id: int) -> list[dict[str, Any]]:
+        """The groups a run restarted, in order, each with how many attempts it superseded."""
+        return [
+            dict(row)
+            for row in self.conn.execute(
+                "SELECT g.id, g.group_path, g.interrupted, g.at, "
+                "(SELECT COUNT(*) FROM steps s WHERE s.superseded_by = g.id) AS superseded "
+                "FROM group_restarts g WHERE g.run_id = ? ORDER BY g.id",
+                (run_id,),
+            )
+        ]
+
+    def established_states(self, run_ids: Iterable[int]) -> list[StoredState]:
+        """The states the runs' current (not superseded) attempts set, in the order they were set."""
+        ids = sorted(set(run_ids))
+        marks = ", ".join("?" for _ in ids)
+        return [
+            StoredState(
+                Established(row["key"], row["instrument"], bool(row["lasting"]), json.loads(row["state_json"])),
+                row["run_id"],
+                row["step_id"],
+                row["path"],
+                row["kind"],
+            )
+            for row in self.conn.execute(
+                "SELECT st.step_id, st.key, st.instrument, st.lasting, st.state_json, s.run_id, s.path, s.kind "
+                f"FROM step_states st JOIN steps s ON s.id = st.step_id WHERE s.run_id IN ({marks}) "
+                "AND s.superseded_by IS NULL ORDER BY st.step_id",
+                ids,
+            )
+        ]
+
+    def campaign_runs(self, run_id: int) -> list[int]:
+        """The run, the campaign it is a stage of (up to the outermost) and every stage of that."""
+        root = run_id
+        while (parent := self.conn.execute("SELECT parent_run_id FROM runs WHERE id = ?", (root,)).fetchone()) and (
+            parent[0] is not None
+        ):
+            root = int(parent[0])
+        found, frontier = [root], [root]
+        while frontier:
+            frontier = [child for run in frontier for child in self.child_runs(run)]
+            found += frontier
+        return found
 
     def finished_steps(self, run_id: int) -> dict[str, int]:
         """Path → step id of each step whose latest attempt is finished: what resume must not redo."""
@@ -481,10 +583,11 @@ class Store:
         return measured
 
     def calibration_records(self, run_id: int) -> list[Row]:
-        """The calibrations a run recorded, with the path of the step that computed each, in order."""
+        """The calibrations a run recorded (but by superseded attempts), with the path of the step that
+        computed each, in order."""
         return self.conn.execute(
             "SELECT c.sensor, c.quantity, c.phase, c.value, c.unit, c.uncertainty, s.path FROM calibrations c "
-            "JOIN steps s ON s.id = c.step_id WHERE c.run_id = ? ORDER BY c.id",
+            "JOIN steps s ON s.id = c.step_id WHERE c.run_id = ? AND s.superseded_by IS NULL ORDER BY c.id",
             (run_id,),
         ).fetchall()
 
@@ -533,11 +636,13 @@ class Store:
         return runs
 
     def show_run(self, run_id: int) -> dict[str, Any]:
+        """A run with every attempt of its steps (``superseded_by`` the restart that superseded one),
+        the measurements of the attempts that count, its restarted groups and its log."""
         row = self.run_row(run_id)
         steps = [
             dict(r)
             for r in self.conn.execute(
-                "SELECT id, path, kind, attempt, state, started, finished, note, error FROM steps "
+                "SELECT id, path, kind, attempt, state, started, finished, note, error, superseded_by FROM steps "
                 "WHERE run_id = ? ORDER BY id",
                 (run_id,),
             )
@@ -546,7 +651,8 @@ class Store:
             dict(r)
             for r in self.conn.execute(
                 "SELECT s.path AS step_path, m.name, m.value, m.text, m.unit, m.low, m.high, m.verdict "
-                "FROM measurements m JOIN steps s ON s.id = m.step_id WHERE s.run_id = ? ORDER BY m.id",
+                "FROM measurements m JOIN steps s ON s.id = m.step_id WHERE s.run_id = ? AND s.superseded_by IS NULL "
+                "ORDER BY m.id",
                 (run_id,),
             )
         ]
@@ -595,6 +701,7 @@ class Store:
             "instruments": instruments,
             "steps": steps,
             "measurements": measurements,
+            "restarts": self.group_restarts(run_id),
             "log": log,
         }
 

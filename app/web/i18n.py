@@ -123,6 +123,7 @@ TEXTS: dict[str, dict[str, str]] = {
     "run.results": {"ru": "Результаты", "en": "Results"},
     "run.no_results": {"ru": "Результатов пока нет", "en": "No results yet"},
     "run.steps": {"ru": "Шаги", "en": "Steps"},
+    "run.superseded": {"ru": "заменена: группа выполнена заново", "en": "superseded: its group was run again"},
     "run.protocol": {"ru": "Протокол", "en": "Protocol"},
     "run.protocol_open": {"ru": "Открыть (HTML)", "en": "Open (HTML)"},
     "run.protocol_html": {"ru": "Скачать HTML", "en": "Download HTML"},

@@ -25,6 +25,7 @@ from app.engine.events import (
     Decision,
     DecisionAsked,
     DecisionMade,
+    GroupRestarted,
     RunEvent,
     RunFinished,
     StepFinished,
@@ -471,6 +472,14 @@ class RunManager:
                     progress.done = min(progress.done + 1, progress.total)
                 self._mark(progress, event.path, event.state)
                 answers = live.answers.pop((run_id, event.path), {})
+                live.results_version += 1
+            elif isinstance(event, GroupRestarted):
+                progress = self._track(live, run_id)
+                finished = live.store.final_states(run_id)
+                progress.done = sum(1 for o in progress.plan if finished.get(o.path) in FINISHED_STATES)
+                for cell in progress.cells:
+                    if cell.scope == event.group:
+                        cell.state = "pending"
                 live.results_version += 1
             elif isinstance(event, DecisionAsked):
                 live.awaiting = event.decision

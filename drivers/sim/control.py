@@ -65,7 +65,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Literal, Self
+from typing import Any, Literal, Self
 
 import numpy as np
 
@@ -391,6 +391,16 @@ class SimStand(ManualStand):
             self._rng = seeded_rng(seed, "stand")
         return self._rng
 
+    def established(self) -> dict[str, Any]:
+        """The attitude the stand was actually set to (`drivers.protocols.Restorable`)."""
+        return {"attitude_deg": list(self.last_actual if self.last_actual is not None else self.control.attitude())}
+
+    def reestablish(self, state: Mapping[str, Any]) -> None:
+        """The stand back where it was, its setting error included (a resumed run's simulator)."""
+        psi, theta, phi = (float(angle) for angle in state["attitude_deg"])
+        self.control.set_attitude(psi, theta, phi)
+        self.last_actual = (psi, theta, phi)
+
 
 class SimDividingHead(ManualDividingHead):
     """The dividing head on the simulator: the manual head's conversation, then the mounting applied.
@@ -437,6 +447,15 @@ class SimDividingHead(ManualDividingHead):
         if manual_mount is not None:
             manual_mount(axis, pointing)
         self.control.mount(axis, pointing)
+
+    def established(self) -> dict[str, Any]:
+        """The device's attitude on the head (`drivers.protocols.Restorable`): where a spindle setting
+        or a mount left it depends on where it was before."""
+        return {"attitude_deg": list(self.control.attitude())}
+
+    def reestablish(self, state: Mapping[str, Any]) -> None:
+        psi, theta, phi = (float(angle) for angle in state["attitude_deg"])
+        self.control.set_attitude(psi, theta, phi)
 
 
 class _SimInstrument:
@@ -513,6 +532,15 @@ class SimTrims(_SimInstrument):
         )
         position = self.control.turn_knob(resistor, turns)
         self.operator.show(self._text("turned", resistor=label, turns=turns, position=position))
+
+    def established(self) -> dict[str, Any]:
+        """Every knob's position, in turns (`drivers.protocols.Restorable`)."""
+        return {"knobs": dict(self.control.truth().knobs)}
+
+    def reestablish(self, state: Mapping[str, Any]) -> None:
+        """The knobs back where the trims left them (a fresh simulator starts them elsewhere)."""
+        for name, position in state["knobs"].items():
+            self.control.set_knob(name, float(position))
 
     def _knob_sensitivity(self) -> tuple[float, float]:
         if self._sensitivity is None:

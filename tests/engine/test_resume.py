@@ -1,4 +1,5 @@
-"""A run killed with SIGKILL resumes where it stopped: every finished step kept, none done twice."""
+"""A run killed with SIGKILL resumes where it stopped: every finished step kept, none counted twice;
+a row interrupted in its middle is run again from its first step (its earlier attempts superseded)."""
 
 from __future__ import annotations
 
@@ -59,16 +60,26 @@ def finished_steps(db: Path) -> int:
             return 0
 
 
-def readings_done(db: Path) -> int:
-    """The entries already committed: resume asks only for the ones after them."""
+def rows_done(db: Path) -> int:
+    """The rows whose every step is committed: resume asks for the readings of the ones after them (a
+    row interrupted in its middle is run again from its first step, its reading asked again)."""
     with sqlite3.connect(db) as conn:
-        return conn.execute("SELECT COUNT(*) FROM steps WHERE state = 'passed' AND path LIKE '%.reading'").fetchone()[0]
+        return conn.execute(
+            "SELECT COUNT(*) FROM steps WHERE state = 'passed' AND path LIKE '%.check' AND superseded_by IS NULL"
+        ).fetchone()[0]
 
 
 def remaining_answers(db: Path) -> str:
     with sqlite3.connect(db) as conn:
         started = conn.execute("SELECT COUNT(*) FROM steps WHERE state = 'passed' AND path = 'start'").fetchone()[0]
-    return ("" if started else "\n") + answers_from(readings_done(db) + 1)
+    return ("" if started else "\n") + answers_from(rows_done(db) + 1)
+
+
+def counted(conn: sqlite3.Connection) -> list[tuple[str, int]]:
+    """Path → how many of its passed attempts count (not superseded by a restarted row)."""
+    return conn.execute(
+        "SELECT path, COUNT(*) FROM steps WHERE state = 'passed' AND superseded_by IS NULL GROUP BY path"
+    ).fetchall()
 
 
 def wait_for(condition, timeout_s: float = 20.0) -> None:
@@ -140,14 +151,18 @@ def test_kill_and_resume_loses_nothing_and_repeats_nothing(files, kill_after: in
 
     with sqlite3.connect(db) as conn:
         assert conn.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
-        passed = conn.execute("SELECT path, COUNT(*) FROM steps WHERE state = 'passed' GROUP BY path").fetchall()
+        passed = counted(conn)
         assert len(passed) == 1 + 3 * ITERATIONS
-        assert all(count == 1 for _, count in passed), "a step was recorded twice"
+        assert all(count == 1 for _, count in passed), "a step was counted twice"
         assert conn.execute("SELECT status FROM runs WHERE id = 1").fetchone()[0] == "passed"
         values = conn.execute(
-            "SELECT m.value FROM measurements m JOIN steps s ON s.id = m.step_id WHERE m.name = 'reading' ORDER BY s.id"
+            "SELECT m.value FROM measurements m JOIN steps s ON s.id = m.step_id WHERE m.name = 'reading' "
+            "AND s.superseded_by IS NULL ORDER BY s.id"
         ).fetchall()
         assert [v[0] for v in values] == list(range(1, ITERATIONS + 1))
+        superseded = conn.execute("SELECT COUNT(*) FROM steps WHERE superseded_by IS NOT NULL").fetchone()[0]
+        restarts = conn.execute("SELECT COUNT(*) FROM group_restarts").fetchone()[0]
+        assert restarts <= 1 and (superseded > 0) == (restarts == 1)
 
 
 def test_a_finished_run_is_not_resumed(files) -> None:
@@ -221,5 +236,5 @@ def test_random_kill_while_running_flat_out(files) -> None:
         )
         assert resumed.returncode == 0, resumed.stderr
     with sqlite3.connect(db) as conn:
-        counts = conn.execute("SELECT COUNT(*) FROM steps WHERE state = 'passed' GROUP BY path").fetchall()
-    assert len(counts) == 1 + 3 * ITERATIONS and all(c[0] == 1 for c in counts)
+        counts = counted(conn)
+    assert len(counts) == 1 + 3 * ITERATIONS and all(c[1] == 1 for c in counts)

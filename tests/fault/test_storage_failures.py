@@ -72,6 +72,11 @@ def test_the_run_ends_clearly_and_nothing_stored_is_lost(tmp_path: Path, how: st
             procedure = session.resume(run_id)
             result = session.run(procedure, run_id)
             session.bench.close()
-            paths = [s["path"] for s in store.show_run(run_id)["steps"]]
+            info = store.show_run(run_id)
+            paths = [s["path"] for s in info["steps"] if s["superseded_by"] is None]
     assert result.status == "passed"
     assert len(paths) == len(set(paths)) == 1 + 3 * 12
+    # stopped in the middle of a position: it was run again from its first step
+    group, _, _ = stored[-1].partition(".")
+    done_in_group = [path for path in stored if path.startswith(f"{group}.")]
+    assert [(r["group_path"], r["superseded"]) for r in info["restarts"]] == [(group, len(done_in_group))]

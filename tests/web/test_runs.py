@@ -149,15 +149,36 @@ def test_a_server_stop_leaves_the_run_interrupted_and_resumable(tmp_path: Path) 
     second = RunManager(tmp_path / "npo.sqlite", station)
     try:
         with Store(second.db_path) as store:
-            # the run belongs to this (live) process: as after a restart, it must be seen as gone
-            store.conn.execute("UPDATE runs SET pid = NULL WHERE id = ?", (run_id,))
-            assert store.show_run(run_id)["status"] == "interrupted"
+            info = store.show_run(run_id)
+            assert info["status"] == "interrupted", "the stopped console owns it no more"
+            assert [(s["path"], s["state"], s["note"]) for s in info["steps"]][-1] == (
+                "points[1].angle",
+                "aborted",
+                "interrupted: the console is shutting down",
+            )
         assert second.resume(run_id, PETROV) == run_id
+        # interrupted in the middle of points[1]: the iteration runs again from its first step
+        answer(second, "entry.u", "1.5", PETROV)
         answer(second, "entry.angle", "45", PETROV)
         answer(second, "entry.u", "2", PETROV)
         answer(second, "entry.angle", "46", PETROV)
         assert wait_finished(second)["state"] == "passed"
         assert [a["action"] for a in second.accounts.actions(run_id)].count("resume") == 1
+        with Store(second.db_path) as store:
+            info = store.show_run(run_id)
+            assert [(r["group_path"], r["interrupted"], r["superseded"]) for r in info["restarts"]] == [
+                ("points[1]", "points[1].angle", 2)
+            ]
+            superseded = [(s["path"], s["state"]) for s in info["steps"] if s["superseded_by"]]
+            assert superseded == [("points[1].u", "passed"), ("points[1].angle", "aborted")]
+            assert store.final_measurements(run_id)["points[1].u"]["u"]["value"] == 1.5
+            entered = [m["value"] for m in info["measurements"] if m["step_path"].endswith(".u")]
+            assert entered == [1.5, 2.0], "the superseded entry of 1 is no measurement"
+            assert store.final_states(run_id) == dict.fromkeys(
+                ["mount", "points[1].u", "points[1].angle", "points[1].check_u"]
+                + ["points[2].u", "points[2].angle", "points[2].check_u"],
+                "passed",
+            )
     finally:
         second.shutdown(timeout_s=5)
 
