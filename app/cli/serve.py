@@ -24,7 +24,9 @@ import contextlib
 import socket
 import ssl
 import sys
+import threading
 from pathlib import Path
+from types import FrameType
 from typing import TYPE_CHECKING, Any
 
 from app.cli.arguments import add_db, add_station_id
@@ -136,6 +138,13 @@ def console_server(console: Console, tls: tuple[str, str] | None) -> uvicorn.Ser
     from app.web.server import create_app
 
     class ConsoleServer(uvicorn.Server):
+        def handle_exit(self, sig: int, frame: FrameType | None) -> None:
+            """The run stops at the signal, not once the pages' connections have closed (up to
+            ``timeout_graceful_shutdown`` later): in a thread of its own, as a signal handler must
+            not wait for the locks the run's pages hold."""
+            threading.Thread(target=console.manager.stop_run, name="stop-run").start()
+            super().handle_exit(sig, frame)
+
         async def shutdown(self, sockets: list[socket.socket] | None = None) -> None:
             console.closing.set()
             await super().shutdown(sockets)

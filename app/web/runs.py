@@ -557,17 +557,23 @@ class RunManager:
         self.bump()
         return True
 
-    def shutdown(self, timeout_s: float = 15.0) -> None:
-        """Stop the active run where it is (torn down, left resumable) and close the database."""
+    def stop_run(self) -> LiveRun | None:
+        """The console is stopping: the active run stops where it is (its step recorded as
+        interrupted, torn down, left interrupted), at its next question or event. Waits for nothing."""
         self.stopping = True
         live = self.active
         if live is not None:
             live.state = "stopping"
             if isinstance(live.operator, WebOperator):
                 live.operator.stop()
-            if live.thread is not None:
-                live.thread.join(timeout_s)
         self.bump()
+        return live
+
+    def shutdown(self, timeout_s: float = 15.0) -> None:
+        """Stop the active run (`stop_run`), wait for it, and close the database."""
+        live = self.stop_run()
+        if live is not None and live.thread is not None:
+            live.thread.join(timeout_s)
         self.accounts.close()
 
     # ------------------------------------------------------------------ for the pages
