@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib
 import os
 import signal
 import sys
@@ -12,21 +13,38 @@ from collections.abc import Iterator, Sequence
 from types import FrameType
 
 from app import __version__
-from app.cli import bench, calc, db, demo, history, keys, report, run, serve, sim, study, sync, uncertainty, users
 from app.engine.controls import Stopped
 from app.errors import NpoError
 
 EXIT_TERMINATED = 128 + signal.SIGTERM
 
-COMMAND_MODULES = (calc, run, bench, sim, demo, serve, users, keys, report, history, study, uncertainty, db, sync)
+COMMAND_MODULES = (
+    "calc",
+    "run",
+    "bench",
+    "sim",
+    "demo",
+    "serve",
+    "users",
+    "keys",
+    "report",
+    "history",
+    "study",
+    "uncertainty",
+    "db",
+    "sync",
+)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """Every command's parser; for ``command`` "sim" only its own, without the imports of all the
+    others: the simulator a command starts for itself (`app.simulator`) comes up in a fraction of
+    the time (0.3 s against several)."""
     parser = argparse.ArgumentParser(prog="npo", description="NPO Bench: test executive for the НПО")
     parser.add_argument("--version", action="version", version=f"npo {__version__}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for module in COMMAND_MODULES:
-        module.register(commands)
+    for name in ("sim",) if command == "sim" else COMMAND_MODULES:
+        importlib.import_module(f"app.cli.{name}").register(commands)
     return parser
 
 
@@ -56,8 +74,9 @@ def stop_on_sigterm() -> Iterator[None]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    words = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(words[0] if words else None)
+    args = parser.parse_args(words)
     if not getattr(args, "handler", None):
         parser.print_help()
         return 2
