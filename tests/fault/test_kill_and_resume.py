@@ -1,0 +1,262 @@
+"""A stage-3 run and a campaign, each on a simulator of its own (`--sim`), killed at many random points
+with SIGKILL or SIGTERM and resumed each time (a fresh simulator every time): the run passes at the
+end with the results of an uninterrupted run of the same seed within the noise, no step counted
+twice, the database intact, no simulator left behind, and each killed run interrupted at once."""
+
+from __future__ import annotations
+
+import json
+import random
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from support.processes import kill_all, left_alive, simulators_under
+
+from app.procedures.loader import load
+from app.procedures.shipped import procedure_path
+from app.session import Bench, Session, trims
+from app.simulator import simulated_operator
+from app.station import load_station
+from app.storage.store import Store
+from drivers.sim.bench import SimulatedBench
+
+NPO = str(Path(sys.executable).with_name("npo"))
+SEED = 31
+POSITIONS: dict[str, Any] = {
+    "psi_values": [0, 45, 90, 135, 180, 225, 270, 315],
+    "theta_values": [15],
+    "phi_values": [-15],
+    "turns": 1,
+}
+NO_STAGE1 = "a test of kills and resumes, not of the device: stage 3 on the nominal scales"
+AGREE_DEG = 0.25
+"""Two runs of one seed differ by the stand's setting errors (uniform within the verniers' ±3′ for Ψ,
+±6′ for Θ and Φ, drawn anew by each process) and the series' noise: a position resumed without its
+state is degrees off."""
+CAMPAIGN = """\
+schema: npo-procedure/1
+id: campaign
+version: "1.0"
+title: {ru: "Кампания", en: "Campaign"}
+instruments: []
+parameters:
+  turns: {value: 1}
+  repeats: {value: 1}
+  speeds_dps: {value: [6.0]}
+  delays_s: {value: [0.0, 0.5]}
+  noise_levels_v: {value: [0.002]}
+  psi_values: {value: [0, 180]}
+  theta_values: {value: [15]}
+  phi_values: {value: [-15]}
+steps:
+  - id: stage1
+    kind: procedure
+    file: STAGE1
+  - id: stage2
+    kind: procedure
+    file: STAGE2
+    parameters: {turns: $turns, repeats: $repeats, speeds_dps: $speeds_dps, delays_s: $delays_s, noise_levels_v: $noise_levels_v}
+  - id: stage3
+    kind: procedure
+    file: STAGE3
+    parameters: {turns: $turns, psi_values: $psi_values, theta_values: $theta_values, phi_values: $phi_values}
+"""
+
+
+def counted(db: Path) -> int:
+    """The finished steps that count (not superseded), in every run of the database."""
+    if not db.exists():
+        return 0
+    try:
+        with sqlite3.connect(db, timeout=5) as conn:
+            return conn.execute(
+                "SELECT COUNT(*) FROM steps WHERE superseded_by IS NULL AND state IN ('passed', 'failed', 'skipped')"
+            ).fetchone()[0]
+    except sqlite3.OperationalError:
+        return 0
+
+
+def kill_and_resume(
+    first: list[str], resume: list[str], db: Path, points: list[int], kills: int, rng: random.Random
+) -> tuple[int, list[int]]:
+    """Run ``first``, killing it (and each ``resume`` after it) once its counted steps reach each of
+    ``points`` in turn (and one more than where the last was killed: the group interrupted is run
+    again first), up to ``kills`` times, then resume it to its end. Checks every kill; the number
+    made and every simulator the processes started."""
+    simulators: list[int] = []
+    made = 0
+    command = first
+    signals = [signal.SIGKILL, signal.SIGTERM]
+    rng.shuffle(signals)
+    try:
+        for target in sorted(points):
+            if made == kills:
+                break
+            point = max(target, counted(db) + 1)
+            process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+            deadline = time.monotonic() + 120
+            while counted(db) < point and process.poll() is None and time.monotonic() < deadline:
+                time.sleep(0.01)
+            if rng.random() < 0.5:
+                time.sleep(rng.uniform(0.0, 0.12))  # most of a position's time is its series'
+            # else at once: in the step after the one just recorded, or between two
+            started = simulators_under(process.pid)
+            simulators += started
+            if process.poll() is not None:  # it finished first
+                assert process.returncode == 0, process.communicate()[1]
+                break
+            how = signals[made % 2]  # as many of each
+            process.send_signal(how)
+            _, errors = process.communicate(timeout=60)
+            with Store(db) as store:
+                statuses = {run["run_id"]: run["status"] for run in store.list_runs()}
+            if statuses[1] == "passed":
+                return made, simulators  # it finished as the signal came
+            made += 1
+            assert "running" not in statuses.values(), f"killed with {how.name}, a run is still running: {statuses}"
+            assert statuses[1] == "interrupted"
+            if how == signal.SIGTERM:
+                assert process.returncode == 143, errors
+            else:
+                assert process.returncode == -signal.SIGKILL
+            assert started, "the run had started its simulator"  # which must end with it: checked at the end
+            if made == 1:  # as the operator sees it, at once
+                listing = subprocess.run(
+                    [NPO, "runs", "list", "--db", str(db), "--json"], capture_output=True, text=True
+                )
+                assert json.loads(listing.stdout)[0]["status"] == "interrupted"
+                shown = subprocess.run([NPO, "runs", "show", "1", "--db", str(db)], capture_output=True, text=True)
+                assert shown.stdout.splitlines()[0].endswith(" · interrupted"), shown.stdout + shown.stderr
+            command = resume
+        with Store(db) as store:
+            ended = store.show_run(1)["status"] == "passed"
+        if not ended:
+            final = subprocess.run(resume, capture_output=True, text=True, timeout=300)
+            assert final.returncode == 0, final.stdout + final.stderr
+    finally:
+        kill_all(simulators)
+    return made, simulators
+
+
+def check_records(db: Path) -> None:
+    """Intact, every run passed, each step counted once, superseded attempts only in restarted groups."""
+    with sqlite3.connect(db) as conn:
+        assert conn.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+        assert {row[0] for row in conn.execute("SELECT status FROM runs")} == {"passed"}
+        twice = conn.execute(
+            "SELECT run_id, path, COUNT(*) FROM steps WHERE superseded_by IS NULL AND state = 'passed' "
+            "GROUP BY run_id, path HAVING COUNT(*) > 1"
+        ).fetchall()
+        assert twice == [], "a step is counted twice"
+        unfinished = conn.execute(
+            "SELECT s.run_id, s.path, s.state FROM steps s WHERE s.superseded_by IS NULL AND s.attempt = "
+            "(SELECT MAX(attempt) FROM steps t WHERE t.run_id = s.run_id AND t.path = s.path "
+            "AND t.superseded_by IS NULL) AND s.state != 'passed'"
+        ).fetchall()
+        assert unfinished == []
+        astray = conn.execute(
+            "SELECT s.path, g.group_path FROM steps s JOIN group_restarts g ON g.id = s.superseded_by "
+            "WHERE substr(s.path, 1, length(g.group_path) + 1) != g.group_path || '.'"
+        ).fetchall()
+        assert astray == [], "a restart superseded a step outside its group"
+
+
+def restarted(db: Path, runs: list[int]) -> list[str]:
+    """The groups run again, in ``runs``."""
+    with Store(db) as store:
+        return [restart["group_path"] for run_id in runs for restart in store.show_run(run_id)["restarts"]]
+
+
+def results(db: Path, run_id: int) -> dict[str, float]:
+    """Step path and measurement name → value, of the attempts that count."""
+    with Store(db) as store:
+        measured = store.final_measurements(run_id)
+    return {
+        f"{path}:{name}": row["value"]
+        for path, rows in measured.items()
+        for name, row in rows.items()
+        if row["verdict"] is not None and row["value"] is not None
+    }
+
+
+def assert_agree(resumed: dict[str, float], uninterrupted: dict[str, float], within: float) -> None:
+    assert resumed.keys() == uninterrupted.keys()
+    off = {
+        key: (value, uninterrupted[key]) for key, value in resumed.items() if abs(value - uninterrupted[key]) > within
+    }
+    assert off == {}, "the resumed run disagrees with the uninterrupted one"
+
+
+def uninterrupted(procedure: Path, parameters: dict[str, Any], database: Path) -> None:
+    """The run as `npo run PROCEDURE --sim --operator-sim --seed SEED` makes it, in this process."""
+    loaded = load(procedure)
+    with SimulatedBench(seed=SEED, trimmed=not trims(loaded)) as simulator, Store(database) as store:
+        station = load_station(simulator.write_station(database.with_suffix(".station.yaml")))
+        session = Session(
+            store, Bench(station, simulated_operator(station, "en"), "en"), calibration_override=NO_STAGE1
+        )
+        try:
+            run_id = session.start(loaded, "SN-31", "Simulated", parameters)
+            assert session.run(loaded, run_id).status == "passed"
+        finally:
+            session.bench.close()
+
+
+def test_stage3_killed_six_times_gives_the_uninterrupted_answer(tmp_path: Path) -> None:
+    db, reference = tmp_path / "npo.sqlite", tmp_path / "reference.sqlite"
+    uninterrupted(procedure_path("stage3_kpa5"), POSITIONS, reference)
+    bench = ["--sim", "--operator-sim", "--seed", str(SEED), "--quiet"]
+    positions = [arg for name, value in POSITIONS.items() for arg in ("--param", f"{name}={value}")]
+    override = ["--calibration-override", NO_STAGE1]
+    run = [NPO, "run", "stage3_kpa5", "--device", "SN-31", "--operator", "Simulated", *positions, *override, *bench]
+    rng = random.Random(13)
+    made, simulators = kill_and_resume(
+        [*run, "--db", str(db)],
+        [NPO, "resume", "1", *bench, "--db", str(db)],
+        db,
+        rng.sample(range(2, 1 + 8 * 12), 10),
+        6,
+        rng,
+    )
+    assert made >= 5, "the run should be long enough to be killed so often"
+    assert len(simulators) >= made and not left_alive(simulators), "a simulator outlived its run"
+    check_records(db)
+    assert len(restarted(db, [1])) >= made // 2, "most kills land inside a position, which is then run again"
+    assert_agree(results(db, 1), results(reference, 1), AGREE_DEG)
+    listing = subprocess.run([NPO, "runs", "list", "--db", str(db), "--json"], capture_output=True, text=True)
+    assert [run["status"] for run in json.loads(listing.stdout)] == ["passed"]
+
+
+def test_a_campaign_killed_in_every_stage_gives_the_uninterrupted_answer(tmp_path: Path) -> None:
+    text = CAMPAIGN
+    for number, name in enumerate(("stage1_calibration", "stage2_eps_n", "stage3_kpa5"), start=1):
+        staged = tmp_path / f"{name}.yaml"
+        staged.write_text(procedure_path(name).read_text(encoding="utf-8"), encoding="utf-8")
+        text = text.replace(f"STAGE{number}", staged.name)
+    (tmp_path / "campaign.yaml").write_text(text, encoding="utf-8")
+    db, reference = tmp_path / "npo.sqlite", tmp_path / "reference.sqlite"
+    uninterrupted(tmp_path / "campaign.yaml", {}, reference)
+    bench = ["--sim", "--operator-sim", "--seed", str(SEED), "--quiet"]
+    run = [NPO, "run", str(tmp_path / "campaign.yaml"), "--device", "SN-32", "--operator", "Simulated", *bench]
+    # counted: stage 1's 62 steps and the campaign's step, stage 2's 7, 2 conditions of 5 (71-80) and 2,
+    # the campaign's step, stage 3's 1 and 2 positions of 12 (85-108): kills in each stage
+    rng = random.Random(7)
+    points = rng.sample(range(2, 63), 3) + rng.sample(range(68, 81), 4) + rng.sample(range(85, 108), 4)
+    made, simulators = kill_and_resume(
+        [*run, "--db", str(db)], [NPO, "resume", "1", *bench, "--db", str(db)], db, points, 8, rng
+    )
+    assert made >= 6
+    assert not left_alive(simulators), "a simulator outlived its run"
+    check_records(db)
+    with Store(reference) as store:
+        stages = store.child_runs(1)
+    with Store(db) as store:
+        assert store.child_runs(1) == stages, "each stage is one run, however often it was resumed"
+    for stage in stages:
+        assert_agree(results(db, stage), results(reference, stage), AGREE_DEG)
+    assert restarted(db, stages), "a kill inside a stage-2 condition or a stage-3 position runs it again"
