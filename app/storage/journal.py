@@ -31,6 +31,8 @@ from app.errors import NpoError
 from app.storage.connection import Connection, StorageError, connect, shown, transaction
 from app.storage.store import (
     Calibration,
+    Established,
+    IncludedProcedure,
     InstrumentInfo,
     Measurement,
     RunInfo,
@@ -129,6 +131,24 @@ class JournaledStore(Store):
             {"run": run_id, "status": status},
         )
 
+    def interrupt_run(self, run_id: int) -> None:
+        self._journaled(
+            "interrupt_run",
+            lambda _: run_id,
+            lambda: super(JournaledStore, self).interrupt_run(run_id),
+            {"run": run_id},
+        )
+
+    def restart_group(self, run_id: int, group: str, interrupted: str) -> int:
+        superseded: list[int] = []
+        self._journaled(
+            "restart_group",
+            lambda _: run_id,
+            lambda: superseded.append(super(JournaledStore, self).restart_group(run_id, group, interrupted)),
+            {"run": run_id, "group": group, "interrupted": interrupted},
+        )
+        return superseded[0]
+
     def log(self, run_id: int, kind: str, message: str, step_id: int | None = None) -> None:
         self._journaled(
             "log",
@@ -168,7 +188,7 @@ class JournaledStore(Store):
         return None if row is None or row[0] is None else int(row[0])
 
 
-JOURNALED = ("create_run", "claim_run", "finish_run", "log", "record_step")
+JOURNALED = ("create_run", "claim_run", "finish_run", "interrupt_run", "log", "record_step", "restart_group")
 """Every write method of `Store` the engine uses: `JournaledStore` journals each."""
 
 
@@ -182,6 +202,7 @@ def _step_record(data: dict[str, Any]) -> StepRecord:
         events=[(e[0], e[1], e[2]) for e in data["events"]],
         calibrations=[Calibration(**c) for c in data["calibrations"]],
         log=[(kind, message) for kind, message in data["log"]],
+        established=Established(**data["established"]) if data.get("established") else None,
     )
 
 
@@ -281,6 +302,7 @@ def _apply(ids: Ids, server: Store, operation: str, payload: dict[str, Any]) -> 
         data = dict(payload["info"])
         data["parent_run_id"] = ids.server("create_run", data["parent_run_id"])
         data["calibration_run_id"] = ids.server("create_run", data["calibration_run_id"])
+        data["includes"] = tuple(IncludedProcedure(**included) for included in data.get("includes", ()))
         return server.create_run(RunInfo(**data), [InstrumentInfo(**i) for i in payload["instruments"]])
     run_id = ids.server("create_run", payload["run"])
     assert run_id is not None
@@ -288,6 +310,10 @@ def _apply(ids: Ids, server: Store, operation: str, payload: dict[str, Any]) -> 
         server.claim_run(run_id)
     elif operation == "finish_run":
         server.finish_run(run_id, payload["status"])
+    elif operation == "interrupt_run":
+        server.interrupt_run(run_id)
+    elif operation == "restart_group":
+        server.restart_group(run_id, payload["group"], payload["interrupted"])
     elif operation == "log":
         server.log(run_id, payload["kind"], payload["message"], ids.server("record_step", payload["step"]))
     elif operation == "record_step":

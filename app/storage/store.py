@@ -225,7 +225,8 @@ class Store:
         sees it running without an owner."""
         claimed: list[int] = []
         try:
-            return self._create_run(info, instruments, claimed)
+            with self.write() as conn:
+                return self._create_run(conn, info, instruments, claimed)
         except BaseException:
             for run_id in claimed:
                 self.owners.release(run_id)
@@ -238,82 +239,83 @@ class Store:
             {"name": name, "version": version, "title": title, "text": text, "sha256": sha256_text(text)},
         )
 
-    def _create_run(self, info: RunInfo, instruments: Iterable[InstrumentInfo], claimed: list[int]) -> int:
-        with self.write() as conn:
-            procedure_id = self._procedure_id(
-                conn, info.procedure_name, info.procedure_version, info.procedure_title, info.procedure_text
-            )
-            device_id = self._ensure(conn, "devices", {"serial": info.device_serial})
-            conn.execute("UPDATE devices SET type = ? WHERE id = ?", (info.device_type, device_id))
-            site_id = self._ensure(
-                conn,
-                "sites",
-                {
-                    "name": info.site_name,
-                    "latitude_deg": info.latitude_deg,
-                    "height_m": info.height_m,
-                    "gravity_model": info.gravity_model,
-                    "g_ms2": info.g_ms2,
-                },
-            )
-            if info.station_id is not None and info.parent_run_id is None:
-                self._free_station(conn, info.station_id)
-            run_id = inserted(
-                conn,
-                "INSERT INTO runs (procedure_id, device_id, site_id, parent_run_id, procedure_path, operator, station, "
-                "station_text, latitude_deg, g_ms2, parameters_json, software_version, lang, started, "
-                "status, pid, host, station_id, calibration_run_id, calibration_override, run_uuid) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, 'running', ?, ?, ?, ?, ?, ?)",
+    def _create_run(
+        self, conn: Connection, info: RunInfo, instruments: Iterable[InstrumentInfo], claimed: list[int]
+    ) -> int:
+        procedure_id = self._procedure_id(
+            conn, info.procedure_name, info.procedure_version, info.procedure_title, info.procedure_text
+        )
+        device_id = self._ensure(conn, "devices", {"serial": info.device_serial})
+        conn.execute("UPDATE devices SET type = ? WHERE id = ?", (info.device_type, device_id))
+        site_id = self._ensure(
+            conn,
+            "sites",
+            {
+                "name": info.site_name,
+                "latitude_deg": info.latitude_deg,
+                "height_m": info.height_m,
+                "gravity_model": info.gravity_model,
+                "g_ms2": info.g_ms2,
+            },
+        )
+        if info.station_id is not None and info.parent_run_id is None:
+            self._free_station(conn, info.station_id)
+        run_id = inserted(
+            conn,
+            "INSERT INTO runs (procedure_id, device_id, site_id, parent_run_id, procedure_path, operator, station, "
+            "station_text, latitude_deg, g_ms2, parameters_json, software_version, lang, started, "
+            "status, pid, host, station_id, calibration_run_id, calibration_override, run_uuid) "
+            "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, 'running', ?, ?, ?, ?, ?, ?)",
+            (
+                procedure_id,
+                device_id,
+                site_id,
+                info.parent_run_id,
+                info.procedure_path,
+                info.operator,
+                info.station,
+                info.station_text,
+                info.latitude_deg,
+                info.g_ms2,
+                json.dumps(info.parameters, ensure_ascii=False, sort_keys=True),
+                info.software_version,
+                info.lang,
+                self.clock(),
+                os.getpid(),
+                socket.gethostname(),
+                info.station_id,
+                info.calibration_run_id,
+                info.calibration_override,
+                info.run_uuid or str(uuid.uuid4()),
+            ),
+        )
+        self.owners.claim(run_id)
+        claimed.append(run_id)
+        for include in info.includes:
+            conn.execute(
+                "INSERT INTO run_includes (run_id, step_path, procedure_id, source) VALUES (?, ?, ?, ?)",
                 (
-                    procedure_id,
-                    device_id,
-                    site_id,
-                    info.parent_run_id,
-                    info.procedure_path,
-                    info.operator,
-                    info.station,
-                    info.station_text,
-                    info.latitude_deg,
-                    info.g_ms2,
-                    json.dumps(info.parameters, ensure_ascii=False, sort_keys=True),
-                    info.software_version,
-                    info.lang,
-                    self.clock(),
-                    os.getpid(),
-                    socket.gethostname(),
-                    info.station_id,
-                    info.calibration_run_id,
-                    info.calibration_override,
-                    info.run_uuid or str(uuid.uuid4()),
+                    run_id,
+                    include.step_path,
+                    self._procedure_id(conn, include.name, include.version, include.title, include.text),
+                    include.source,
                 ),
             )
-            self.owners.claim(run_id)
-            claimed.append(run_id)
-            for include in info.includes:
-                conn.execute(
-                    "INSERT INTO run_includes (run_id, step_path, procedure_id, source) VALUES (?, ?, ?, ?)",
-                    (
-                        run_id,
-                        include.step_path,
-                        self._procedure_id(conn, include.name, include.version, include.title, include.text),
-                        include.source,
-                    ),
-                )
-            for instrument in instruments:
-                instrument_id = self._ensure(
-                    conn,
-                    "instruments",
-                    {
-                        "driver": instrument.driver,
-                        "identity": instrument.identity,
-                        "serial": instrument.serial,
-                        "calibration_due": instrument.calibration_due,
-                    },
-                )
-                conn.execute(
-                    "INSERT INTO run_instruments (run_id, name, instrument_id, connection) VALUES (?, ?, ?, ?)",
-                    (run_id, instrument.name, instrument_id, instrument.connection),
-                )
+        for instrument in instruments:
+            instrument_id = self._ensure(
+                conn,
+                "instruments",
+                {
+                    "driver": instrument.driver,
+                    "identity": instrument.identity,
+                    "serial": instrument.serial,
+                    "calibration_due": instrument.calibration_due,
+                },
+            )
+            conn.execute(
+                "INSERT INTO run_instruments (run_id, name, instrument_id, connection) VALUES (?, ?, ?, ?)",
+                (run_id, instrument.name, instrument_id, instrument.connection),
+            )
         return run_id
 
     def _free_station(self, conn: Connection, station_id: str, resuming: int | None = None) -> None:
@@ -508,7 +510,7 @@ class Store:
             restart_id = inserted(
                 conn,
                 "INSERT INTO group_restarts (run_id, group_path, interrupted, at) VALUES (?, ?, ?, ?)",
-                (run_id, group, interrupted, now_iso()),
+                (run_id, group, interrupted, self.clock()),
             )
             attempts = conn.execute(
                 "SELECT id, path FROM steps WHERE run_id = ? AND superseded_by IS NULL", (run_id,)

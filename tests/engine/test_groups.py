@@ -8,11 +8,13 @@ from pathlib import Path
 
 import pytest
 from support.engine_support import empty_bench
+from support.postgres import Cluster
 
 from app.engine.controls import Stopped
 from app.engine.plan import expand, parameters_of
 from app.procedures.loader import load
 from app.session import Session
+from app.storage.journal import JournaledStore
 from app.storage.store import Store
 from drivers.operator import ScriptedOperator
 
@@ -128,3 +130,30 @@ def test_a_group_interrupted_in_its_middle_runs_again_from_its_first_step(tmp_pa
         ("mounted.first", "passed", False),
     ]
     assert measured["after"]["after.error_deg"]["value"] == pytest.approx(3.0), "$first is known after the group"
+
+
+def test_a_restart_and_a_stop_reach_the_lab_server_through_the_journal(tmp_path: Path, postgres: Cluster) -> None:
+    """A station writing to a server journals the interruption and the restart too: the server's record
+    of the run supersedes the same attempts and counts each step once."""
+    url = postgres.new_database()
+    procedure = grouped(tmp_path)
+    with JournaledStore(tmp_path / "journal.sqlite", url, "bench-g") as store:
+        session = Session(store, empty_bench(ScriptedOperator(stopped_at_second_reading_2)))
+        run_id = session.start(procedure, "SN-1", "Tester")
+        with pytest.raises(Stopped):
+            session.run(procedure, run_id)
+        session = Session(store, empty_bench(ScriptedOperator(answers)))
+        assert session.run(session.resume(run_id), run_id).status == "passed"
+        run_uuid = store.run_row(run_id)["run_uuid"]
+    with Store(url) as server:
+        server_id = server.conn.execute("SELECT id FROM runs WHERE run_uuid = ?", (run_uuid,)).fetchone()[0]
+        info = server.show_run(server_id)
+        states = server.final_states(server_id)
+    assert info["status"] == "passed" and set(states.values()) == {"passed"} and len(states) == 7
+    assert [(r["group_path"], r["superseded"]) for r in info["restarts"]] == [("mounted", 3)]
+    assert [s["path"] for s in info["steps"] if s["superseded_by"]] == [
+        "mounted.first",
+        "mounted.rows[1].second",
+        "mounted.rows[2].second",
+    ]
+    assert [e["kind"] for e in info["log"]].count("interrupt") == 1
