@@ -6,12 +6,21 @@ Each declares its inputs and outputs with units so a procedure is checked before
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 from app.maths import attitude, calibration, earth
 from app.maths.angles import angle_error_deg, wrap_360
+from app.maths.dus_signal import check_dus_signal
+
+
+class Refused(ValueError):
+    """A guard refused the result; the reason in Russian and English (the step records the run's)."""
+
+    def __init__(self, texts: Mapping[str, str]) -> None:
+        super().__init__(texts["en"])
+        self.texts = dict(texts)
 
 
 @dataclass(frozen=True)
@@ -21,6 +30,8 @@ class Function:
     inputs: dict[str, str]
     outputs: dict[str, str]
     optional: frozenset[str] = frozenset()
+    together: frozenset[str] = frozenset()
+    """Optional inputs given all or none."""
     calibration: dict[str, str] = field(default_factory=dict)
     """Output → the calibration quantity it records for the history (zero, scale)."""
     uncertainty: dict[str, str] = field(default_factory=dict)
@@ -46,9 +57,87 @@ def _tilt(
     return {"a_x_ms2": a_x, "a_y_ms2": a_y, "theta_deg": tilt.theta_deg, "phi_deg": tilt.phi_deg}
 
 
-def _azimuth(theta_deg: float, phi_deg: float, eps_n_deg: float, lat_deg: float) -> dict[str, Any]:
-    solved = attitude.azimuth_from(theta_deg, phi_deg, eps_n_deg, lat_deg)
-    return {"psi_deg": solved.psi_deg, "gain": solved.gain}
+DUS_GUARD = frozenset(
+    {"dus_amplitude_v", "dus_scale_dph_per_v", "comparator_hysteresis_v", "dus_noise_v", "dus_signal_multiple"}
+)
+"""The inputs of the ДУС amplitude guard (docs/conventions.md, «Solving for Ψ»)."""
+
+
+def _azimuth(
+    theta_deg: float,
+    phi_deg: float,
+    eps_n_deg: float,
+    lat_deg: float,
+    dus_amplitude_v: float | None = None,
+    dus_scale_dph_per_v: float | None = None,
+    comparator_hysteresis_v: float | None = None,
+    dus_noise_v: float | None = None,
+    dus_signal_multiple: float | None = None,
+) -> dict[str, Any]:
+    """Ψ from Θ, Φ, εN; given the series' ДУС amplitude (with the channel's scale, the comparator's
+    hysteresis, the noise and the multiple), the guards first: the signal must stand m·(h + σ) clear,
+    and the root's Earth-rate projection must agree with the one the amplitude shows."""
+    if dus_amplitude_v is None:
+        solved = attitude.azimuth_from(theta_deg, phi_deg, eps_n_deg, lat_deg)
+        return {"psi_deg": solved.psi_deg, "gain": solved.gain, "projection": solved.projection}
+    assert dus_scale_dph_per_v is not None and comparator_hysteresis_v is not None  # the check: all or none
+    assert dus_noise_v is not None and dus_signal_multiple is not None
+    signal = check_dus_signal(dus_amplitude_v, comparator_hysteresis_v, dus_noise_v, dus_signal_multiple)
+    if not signal.resolved:
+        raise Refused(
+            {
+                "en": signal.reason,
+                "ru": (
+                    f"амплитуда сигнала ДУС {dus_amplitude_v:.4g} В меньше {dus_signal_multiple:g} × (гистерезис "
+                    f"{comparator_hysteresis_v:.4g} В + шум {dus_noise_v:.4g} В) = {signal.floor_v:.4g} В: "
+                    "срабатывания компаратора не дают надёжного εN"
+                ),
+            }
+        )
+    measured = dus_amplitude_v * abs(dus_scale_dph_per_v) / earth.EARTH_RATE_DPH
+    try:
+        solved = attitude.azimuth_from(theta_deg, phi_deg, eps_n_deg, lat_deg, measured_projection=measured)
+    except attitude.AttitudeError as error:
+        raise _projection_refusal(error, theta_deg, phi_deg, eps_n_deg, lat_deg, measured) from None
+    return {
+        "psi_deg": solved.psi_deg,
+        "gain": solved.gain,
+        "projection": solved.projection,
+        "measured_projection": measured,
+        "signal_ratio": signal.ratio,
+    }
+
+
+def _projection_refusal(
+    error: attitude.AttitudeError, theta_deg: float, phi_deg: float, eps_n_deg: float, lat_deg: float, measured: float
+) -> ValueError:
+    """The solver's refusal in both languages where the amplitude refused it; its own words else."""
+    rate = earth.EARTH_RATE_DPH
+    if measured < attitude.MIN_PROJECTION:
+        return Refused(
+            {
+                "en": str(error),
+                "ru": (
+                    f"амплитуда ДУС показывает проекцию скорости вращения Земли на плоскость XY всего "
+                    f"{measured:.4f}·Ω_E = {measured * rate:.4f} °/ч, ниже порога {attitude.MIN_PROJECTION:g}·Ω_E "
+                    f"= {attitude.MIN_PROJECTION * rate:.4f} °/ч: εN не несёт азимута"
+                ),
+            }
+        )
+    try:
+        blind = attitude.azimuth_from(theta_deg, phi_deg, eps_n_deg, lat_deg)
+    except attitude.AttitudeError:
+        return error
+    return Refused(
+        {
+            "en": str(error),
+            "ru": (
+                f"Ψ = {blind.psi_deg:.4f}° даёт проекцию скорости вращения Земли {blind.projection:.4f}·Ω_E, а "
+                f"амплитуда ДУС показывает {measured:.4f}·Ω_E: входные данные не одного положения (проверьте Θ, Φ "
+                "и масштаб ДУС)"
+            ),
+        }
+    )
 
 
 def _level_azimuth(eps_n_deg: float) -> dict[str, Any]:
@@ -161,8 +250,20 @@ FUNCTIONS: dict[str, Function] = {
         Function(
             "azimuth",
             _azimuth,
-            {"theta_deg": "deg", "phi_deg": "deg", "eps_n_deg": "deg", "lat_deg": "deg"},
-            {"psi_deg": "deg", "gain": ""},
+            {
+                "theta_deg": "deg",
+                "phi_deg": "deg",
+                "eps_n_deg": "deg",
+                "lat_deg": "deg",
+                "dus_amplitude_v": "V",
+                "dus_scale_dph_per_v": "(°/h)/V",
+                "comparator_hysteresis_v": "V",
+                "dus_noise_v": "V",
+                "dus_signal_multiple": "",
+            },
+            {"psi_deg": "deg", "gain": "", "projection": "", "measured_projection": "", "signal_ratio": ""},
+            DUS_GUARD,
+            together=DUS_GUARD,
         ),
         Function("level_azimuth", _level_azimuth, {"eps_n_deg": "deg"}, {"psi_deg": "deg"}),
         Function("angle_error", _angle_error, {"computed_deg": "deg", "reference_deg": "deg"}, {"error_deg": "deg"}),

@@ -4,7 +4,7 @@ calibration history."""
 
 from __future__ import annotations
 
-from app.engine.functions import FUNCTIONS
+from app.engine.functions import FUNCTIONS, Refused
 from app.engine.plan import Occurrence
 from app.procedures import fields as f
 from app.procedures.model import Step
@@ -32,6 +32,10 @@ def check(checker: Checker, step: Step, scope: Scope) -> None:
     for name in function.inputs:
         if name not in spec["inputs"] and name not in function.optional:
             checker.bad(step.where, f"the function {function.name} needs the input '{name}'")
+    given = function.together & set(spec["inputs"])
+    if given and given != function.together:
+        missing = ", ".join(sorted(function.together - given))
+        checker.bad(step.where, f"the function {function.name} takes {missing} with {', '.join(sorted(given))}")
     calibration = spec.get("calibration")
     if calibration is not None:
         if not function.calibration:
@@ -51,6 +55,8 @@ def run(occurrence: Occurrence, ctx: Context) -> Outcome:
     inputs = ctx.values.resolve(occurrence, spec["inputs"])
     try:
         outputs = function.run(**inputs)
+    except Refused as refusal:
+        return Outcome(StepRecord("failed", error=f"{function.name}: {refusal.texts.get(ctx.lang, str(refusal))}"))
     except (ValueError, TypeError, ArithmeticError) as error:
         return Outcome(StepRecord("failed", error=f"{function.name}: {error}"))
     calibrations = []

@@ -43,6 +43,8 @@ FIELDS = frozenset(
         "harmonic_u_deg",
         "harmonic_lag_deg",
         "harmonic_samples",
+        "harmonic_amplitude_v",
+        "harmonic_noise_v",
         "difference_deg",
         "difference_u_deg",
         "sampling",
@@ -132,8 +134,11 @@ def run(occurrence: Occurrence, ctx: Context) -> Outcome:
             harmonic_u_deg=series.fit.u_deg,
             harmonic_lag_deg=series.fit.lag_deg,
             harmonic_samples=len(series.volts),
+            harmonic_amplitude_v=series.fit.amplitude_v,
+            harmonic_noise_v=series.fit.residual_rms_v,
         )
     units = {key: "deg" for key in produced if key.endswith("_deg") or key == ""}
+    units.update({key: "V" for key in produced if key.endswith("_v")})
     note = series.problem or ""
     return Outcome(StepRecord("passed", events=rows, readings=readings, note=note), produced, units)
 

@@ -10,13 +10,19 @@ description:
     Напряжения акселерометров переводятся по последней успешной калибровке этапа 1 этого прибора
     (масштаб и нуль каждого акселерометра). В каждом положении стенда (Ψ, Θ, Φ): SA1 в «a», отсчёты
     ЦВX, ЦВY, вычисление Θ и Φ; SA1 в «ω»,
-    вращение платформы в обе стороны, εN; вычисление Ψ и сравнение с установками стенда.
+    вращение платформы в обе стороны, εN; вычисление Ψ и сравнение с установками стенда. Ψ отвергается,
+    если амплитуда ДУС в серии меньше dus_signal_multiple × (гистерезис + шум) или если проекция
+    скорости вращения Земли, которую она показывает (амплитуда × масштаб канала Y ДУС по калибровке),
+    ниже порога или расходится с проекцией выбранного корня более чем на 20 %.
   en: >-
     The device is fixed on the KPA-5 stand, aligned to the level and to North with the quadrant and the
     gyrocompass. The accelerometers' voltages are converted with the device's latest passed stage-1
     calibration (each accelerometer's scale and zero). In each stand position (Ψ, Θ, Φ): SA1 to «a»,
     read ЦВX and ЦВY, compute Θ and Φ; SA1 to
-    «ω», rotate the platform both ways, εN; compute Ψ and compare with the stand's settings.
+    «ω», rotate the platform both ways, εN; compute Ψ and compare with the stand's settings. Ψ is
+    refused when the ДУС amplitude the series saw is below dus_signal_multiple × (hysteresis + noise),
+    or when the Earth-rate projection it shows (amplitude × the calibrated ДУС Y scale) is below the
+    threshold or disagrees with the chosen root's by more than 20 %.
 instruments: [voltmeter_x, voltmeter_y, sa1, platform, stand]
 parameters:
   psi_values: {value: [0, 45, 90, 135, 180, 225, 270, 315], unit: deg, title: {ru: "Значения Ψ", en: "Ψ settings"}}
@@ -32,6 +38,25 @@ parameters:
     title:
       ru: "Номинальный масштаб акселерометров K_a (только без калибровки, по решению оператора)"
       en: "Nominal accelerometer scale K_a (only without a calibration, on the operator's override)"
+  dus_scale_dph_per_v:
+    value: 10.0
+    unit: (°/h)/V
+    title:
+      ru: "Номинальный масштаб ДУС (только без калибровки, по решению оператора)"
+      en: "Nominal ДУС scale (only without a calibration, on the operator's override)"
+  comparator_hysteresis_v:
+    value: 0.05
+    unit: V
+    title: {ru: "Порог гистерезиса компаратора", en: "The comparator's hysteresis threshold"}
+  dus_noise_v:
+    value: 0.001
+    unit: V
+    title: {ru: "Шум сигнала ДУС (СКЗ)", en: "The ДУС signal's noise (rms)"}
+  dus_signal_multiple:
+    value: 3
+    title:
+      ru: "Наименьшая амплитуда ДУС в долях (гистерезис + шум)"
+      en: "The least ДУС amplitude, in multiples of hysteresis plus noise"
   tilt_limit_deg:
     value: 20
     unit: deg
@@ -95,7 +120,10 @@ steps:
       - id: azimuth
         kind: compute
         function: azimuth
-        inputs: {theta_deg: $tilt.theta_deg, phi_deg: $tilt.phi_deg, eps_n_deg: $eps_n, lat_deg: $site.latitude_deg}
+        inputs: {theta_deg: $tilt.theta_deg, phi_deg: $tilt.phi_deg, eps_n_deg: $eps_n, lat_deg: $site.latitude_deg,
+                 dus_amplitude_v: $eps_n.harmonic_amplitude_v, dus_scale_dph_per_v: $calibration.dus_y_scale_dph_per_v,
+                 comparator_hysteresis_v: $comparator_hysteresis_v, dus_noise_v: $dus_noise_v,
+                 dus_signal_multiple: $dus_signal_multiple}
         name: azimuth
       - id: errors
         kind: compute

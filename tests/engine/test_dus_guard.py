@@ -1,0 +1,130 @@
+"""Stage 3's ДУС amplitude guard on the simulator: the series reports the harmonic fit's amplitude,
+the azimuth step judges it against m·(h + σ) and gives the solver the Earth-rate projection it shows
+(amplitude × the ДУС Y scale), and a refusal is a failed step that says why in the run's language."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from app.maths.earth import EARTH_RATE_DPH
+from app.procedures.loader import load
+from app.procedures.shipped import procedure_path
+from app.session import Bench, Session
+from app.station import load_station
+from app.storage.store import Store
+from drivers.sim.bench import SimulatedBench, default_model
+
+OVERRIDE = "a test of the ДУС guard on the simulator, not of the device"
+NOMINAL_DUS_SCALE_DPH_PER_V = 10.0
+
+
+def run_stage3(
+    tmp_path: Path, simulator: SimulatedBench, store: Store, parameters: dict, lang: str = "en"
+) -> tuple[int, str]:
+    procedure = load(procedure_path("stage3_kpa5"))
+    station = load_station(simulator.write_station(tmp_path / "station.yaml"))
+    session = Session(
+        store, Bench(station, simulator.simulated_operator(lang=lang), lang), calibration_override=OVERRIDE
+    )
+    run_id = session.start(procedure, "SN-GUARD", "Simulated", parameters)
+    status = session.run(procedure, run_id).status
+    session.bench.close()
+    return run_id, status
+
+
+def values(store: Store, run_id: int) -> dict[str, tuple[float, str]]:
+    return {
+        m["name"]: (m["value"], m["unit"]) for m in store.show_run(run_id)["measurements"] if m["value"] is not None
+    }
+
+
+def azimuth_step(store: Store, run_id: int) -> dict:
+    return next(s for s in store.show_run(run_id)["steps"] if s["path"].endswith(".azimuth"))
+
+
+def test_a_normal_position_passes_with_the_guard_active(tmp_path: Path, store: Store) -> None:
+    with SimulatedBench(seed=31, trimmed=True) as simulator:
+        run_id, status = run_stage3(
+            tmp_path, simulator, store, {"psi_values": [200], "theta_values": [15], "phi_values": [-15]}
+        )
+    assert status == "passed"
+    found = values(store, run_id)
+    amplitude_v, unit = found["eps_n.harmonic_amplitude_v"]
+    assert unit == "V"
+    assert found["eps_n.harmonic_noise_v"][1] == "V"
+    measured = found["azimuth.measured_projection"][0]
+    assert measured == pytest.approx(amplitude_v * NOMINAL_DUS_SCALE_DPH_PER_V / EARTH_RATE_DPH, rel=1e-12)
+    assert measured == pytest.approx(found["azimuth.projection"][0], rel=0.05)
+    assert found["azimuth.signal_ratio"][0] == pytest.approx(amplitude_v / (0.05 + 0.001), rel=1e-12)
+    assert found["azimuth.signal_ratio"][0] > 3
+    assert abs(found["errors.psi_error_deg"][0]) < 0.3
+
+
+@pytest.mark.parametrize(
+    ("lang", "expected"),
+    [
+        ("en", r"^azimuth: the ДУС signal's amplitude 0\.1\d+ V is below 3 × \(hysteresis 0\.05 V \+ noise 0\.001 V\)"),
+        ("ru", r"^azimuth: амплитуда сигнала ДУС 0\.1\d+ В меньше 3 × \(гистерезис 0\.05 В \+ шум 0\.001 В\)"),
+    ],
+)
+def test_a_weak_dus_signal_is_refused_by_the_signal_guard(
+    tmp_path: Path, store: Store, lang: str, expected: str
+) -> None:
+    """The ДУС Y channel lost 85 % of its gain after the calibration: at level the amplitude is
+    0.15 × 0.845 V ≈ 0.13 V, clear of the ±50 mV hysteresis (the comparator still trips, the fit
+    still has a harmonic) but below 3 × (50 mV + 1 mV): Ψ is refused, in the run's language."""
+    with SimulatedBench(seed=32, trimmed=True, lang=lang) as simulator:
+        simulator.model.dus_y.scale_error = -0.85
+        run_id, status = run_stage3(
+            tmp_path, simulator, store, {"psi_values": [45], "theta_values": [0], "phi_values": [0]}, lang
+        )
+    assert status == "failed"
+    step = azimuth_step(store, run_id)
+    assert step["state"] == "failed"
+    assert re.search(expected, step["error"] or ""), step["error"]
+    found = values(store, run_id)
+    assert 0.05 < found["eps_n.harmonic_amplitude_v"][0] < 3 * 0.051
+    assert "azimuth.psi_deg" not in found
+
+
+def test_a_true_root_the_device_barely_sees_is_refused_not_given_180_degrees_off(tmp_path: Path, store: Store) -> None:
+    """Ψ = 0°, Θ = 27°, Φ = 0° at φ0 = −64°: the device sees 0.017·Ω_E on its XY plane, the other root
+    would see 0.9·Ω_E, and the equations alone give the other, 180° off. A comparator of ±5 mV still
+    trips on the 26 mV signal and the signal guard (m = 3 over 5 mV + 1 mV) passes it; the projection
+    the amplitude shows is below the threshold, and the solver refuses."""
+    model = default_model(33, latitude_deg=-64.0)
+    model.comparator_hysteresis_v = 0.005
+    with SimulatedBench(model=model, trimmed=True) as simulator:
+        run_id, status = run_stage3(
+            tmp_path,
+            simulator,
+            store,
+            {
+                "psi_values": [0],
+                "theta_values": [27],
+                "phi_values": [0],
+                "tilt_limit_deg": 30,
+                "comparator_hysteresis_v": 0.005,
+            },
+        )
+    assert status == "failed"
+    step = azimuth_step(store, run_id)
+    assert step["state"] == "failed"
+    assert "the ДУС amplitude shows an Earth-rate projection on the XY plane of only 0.01" in step["error"]
+    assert "below the threshold 0.05·Ω_E" in step["error"]
+    found = values(store, run_id)
+    assert found["eps_n.harmonic_amplitude_v"][0] * NOMINAL_DUS_SCALE_DPH_PER_V / EARTH_RATE_DPH < 0.05
+    assert "azimuth.psi_deg" not in found
+
+
+def test_the_guard_takes_all_its_inputs_or_none(tmp_path: Path) -> None:
+    text = procedure_path("stage3_kpa5").read_text(encoding="utf-8")
+    cut = text.replace("dus_noise_v: $dus_noise_v,", "")
+    assert cut != text
+    broken = tmp_path / "stage3_kpa5.yaml"
+    broken.write_text(cut, encoding="utf-8")
+    with pytest.raises(Exception, match=r"stage3_kpa5\.yaml:\d+:\d+: .*azimuth takes dus_noise_v with"):
+        load(broken)
