@@ -10,8 +10,10 @@ drive's sampling output trigger the voltmeter at multiples of a step and pairs t
 The series' value is the estimate with the smaller u — the harmonic fit's, when it was sampled on
 the triggers and its u is the smaller (`app.engine.sampled_series.reported`) — named in
 ``.estimator``, its u in ``.u_deg``; the other stays beside it as the independent check, with
-``.difference_deg`` (fit − comparator) and ``.difference_u_deg``, their combined u. The events and
-samples are stored."""
+``.difference_deg`` (fit − comparator) and ``.difference_u_deg``, their combined u. Sampled, the
+ДУС amplitude A it saw is ``.amplitude_v`` (``.amplitude_estimator``: the fit's, ``harmonic``, on the
+triggers; ``peak_to_peak`` of the readings with clock pairing), beside the fit's own
+``.harmonic_amplitude_v`` and residual rms ``.harmonic_noise_v``. The events and samples are stored."""
 
 from __future__ import annotations
 
@@ -20,9 +22,10 @@ from typing import Any
 
 from app.engine.events import SeriesProgressed, TripSeen
 from app.engine.plan import Occurrence
-from app.engine.sampled_series import SAMPLINGS, CannotSample, reported, run_sampled_series
+from app.engine.sampled_series import SAMPLINGS, CannotSample, SampledSeries, reported, run_sampled_series
 from app.engine.values import Values
 from app.maths.eps_n import EpsNError, Event, eps_n_from_events
+from app.maths.harmonic import MIN_SAMPLES
 from app.procedures import fields as f
 from app.procedures.model import Step
 from app.steps.kind import Checker, Context, LiveView, Outcome, Produced, Scope, StepKind
@@ -45,6 +48,8 @@ FIELDS = frozenset(
         "harmonic_samples",
         "harmonic_amplitude_v",
         "harmonic_noise_v",
+        "amplitude_v",
+        "amplitude_estimator",
         "difference_deg",
         "difference_u_deg",
         "sampling",
@@ -137,10 +142,28 @@ def run(occurrence: Occurrence, ctx: Context) -> Outcome:
             harmonic_amplitude_v=series.fit.amplitude_v,
             harmonic_noise_v=series.fit.residual_rms_v,
         )
+    amplitude = signal_amplitude(series)
+    if amplitude is not None:
+        produced.update(amplitude_v=amplitude[1], amplitude_estimator=amplitude[0])
     units = {key: "deg" for key in produced if key.endswith("_deg") or key == ""}
     units.update({key: "V" for key in produced if key.endswith("_v")})
     note = series.problem or ""
     return Outcome(StepRecord("passed", events=rows, readings=readings, note=note), produced, units)
+
+
+def signal_amplitude(series: SampledSeries) -> tuple[str, float] | None:
+    """The ДУС amplitude A the series saw, for the guards of stage 3 (docs/conventions.md): the
+    harmonic fit's when sampled on the triggers; with clock pairing half the readings' peak-to-peak,
+    averaged over the two directions, which needs no angle — the fit of clock-paired readings takes
+    the pairing's timing errors into its amplitude (50 % too large on a loaded machine)."""
+    if series.fit is not None and series.sampling == "triggered":
+        return "harmonic", series.fit.amplitude_v
+    halves = []
+    for direction in ("fwd", "rev"):
+        volts = [v for v, d in zip(series.volts, series.directions, strict=True) if d == direction]
+        if len(volts) >= MIN_SAMPLES:
+            halves.append((max(volts) - min(volts)) / 2.0)
+    return ("peak_to_peak", sum(halves) / len(halves)) if len(halves) == 2 else None
 
 
 def rotation_s(occurrence: Occurrence, values: Values) -> float:

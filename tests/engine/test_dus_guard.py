@@ -1,4 +1,4 @@
-"""Stage 3's ДУС amplitude guard on the simulator: the series reports the harmonic fit's amplitude,
+"""Stage 3's ДУС amplitude guard on the simulator: the series reports the ДУС amplitude it saw,
 the azimuth step judges it against m·(h + σ) and gives the solver the Earth-rate projection it shows
 (amplitude × the ДУС Y scale), and a refusal is a failed step that says why in the run's language."""
 
@@ -52,9 +52,11 @@ def test_a_normal_position_passes_with_the_guard_active(tmp_path: Path, store: S
         )
     assert status == "passed"
     found = values(store, run_id)
-    amplitude_v, unit = found["eps_n.harmonic_amplitude_v"]
+    amplitude_v, unit = found["eps_n.amplitude_v"]
     assert unit == "V"
-    assert found["eps_n.harmonic_noise_v"][1] == "V"
+    assert found["eps_n.harmonic_noise_v"][1] == found["eps_n.harmonic_amplitude_v"][1] == "V"
+    shown = store.show_run(run_id)["measurements"]
+    assert next(m["text"] for m in shown if m["name"] == "eps_n.amplitude_estimator") == "peak_to_peak"
     measured = found["azimuth.measured_projection"][0]
     assert measured == pytest.approx(amplitude_v * NOMINAL_DUS_SCALE_DPH_PER_V / EARTH_RATE_DPH, rel=1e-12)
     assert measured == pytest.approx(found["azimuth.projection"][0], rel=0.05)
@@ -86,7 +88,7 @@ def test_a_weak_dus_signal_is_refused_by_the_signal_guard(
     assert step["state"] == "failed"
     assert re.search(expected, step["error"] or ""), step["error"]
     found = values(store, run_id)
-    assert 0.05 < found["eps_n.harmonic_amplitude_v"][0] < 3 * 0.051
+    assert 0.05 < found["eps_n.amplitude_v"][0] < 3 * 0.051
     assert "azimuth.psi_deg" not in found
 
 
@@ -116,7 +118,7 @@ def test_a_true_root_the_device_barely_sees_is_refused_not_given_180_degrees_off
     assert "the ДУС amplitude shows an Earth-rate projection on the XY plane of only 0.01" in step["error"]
     assert "below the threshold 0.05·Ω_E" in step["error"]
     found = values(store, run_id)
-    assert found["eps_n.harmonic_amplitude_v"][0] * NOMINAL_DUS_SCALE_DPH_PER_V / EARTH_RATE_DPH < 0.05
+    assert found["eps_n.amplitude_v"][0] * NOMINAL_DUS_SCALE_DPH_PER_V / EARTH_RATE_DPH < 0.05
     assert "azimuth.psi_deg" not in found
 
 

@@ -121,7 +121,7 @@ steps:
         kind: compute
         function: azimuth
         inputs: {theta_deg: $tilt.theta_deg, phi_deg: $tilt.phi_deg, eps_n_deg: $eps_n, lat_deg: $site.latitude_deg,
-                 dus_amplitude_v: $eps_n.harmonic_amplitude_v, dus_scale_dph_per_v: $calibration.dus_y_scale_dph_per_v,
+                 dus_amplitude_v: $eps_n.amplitude_v, dus_scale_dph_per_v: $calibration.dus_y_scale_dph_per_v,
                  comparator_hysteresis_v: $comparator_hysteresis_v, dus_noise_v: $dus_noise_v,
                  dus_signal_multiple: $dus_signal_multiple}
         name: azimuth
