@@ -18,6 +18,7 @@ triggers; ``peak_to_peak`` of the readings with clock pairing), beside the fit's
 from __future__ import annotations
 
 from collections.abc import Sequence
+from itertools import pairwise
 from typing import Any
 
 from app.engine.events import SeriesProgressed, TripSeen
@@ -142,28 +143,50 @@ def run(occurrence: Occurrence, ctx: Context) -> Outcome:
             harmonic_amplitude_v=series.fit.amplitude_v,
             harmonic_noise_v=series.fit.residual_rms_v,
         )
-    amplitude = signal_amplitude(series)
+    amplitude = signal_amplitude(series) if series.sampling is not None else None
     if amplitude is not None:
         produced.update(amplitude_v=amplitude[1], amplitude_estimator=amplitude[0])
     units = {key: "deg" for key in produced if key.endswith("_deg") or key == ""}
     units.update({key: "V" for key in produced if key.endswith("_v")})
     note = series.problem or ""
+    if series.sampling is not None and amplitude is None:
+        missing = (
+            f"no ДУС amplitude: neither direction's readings cover the circle with gaps under {COVERAGE_GAP_DEG:g}°"
+        )
+        note = f"{note}; {missing}" if note else missing
     return Outcome(StepRecord("passed", events=rows, readings=readings, note=note), produced, units)
+
+
+COVERAGE_GAP_DEG = 60.0
+"""The widest gap in a direction's sampled angles for its peak-to-peak to stand for the amplitude: a
+sinusoid sampled with gaps of g at most reaches cos(g/2) of its peaks, 87 % at 60°, well inside the
+solver's 20 % agreement (a clock-paired series on the loaded simulator leaves gaps of 10…47°)."""
 
 
 def signal_amplitude(series: SampledSeries) -> tuple[str, float] | None:
     """The ДУС amplitude A the series saw, for the guards of stage 3 (docs/conventions.md): the
     harmonic fit's when sampled on the triggers; with clock pairing half the readings' peak-to-peak,
-    averaged over the two directions, which needs no angle — the fit of clock-paired readings takes
-    the pairing's timing errors into its amplitude (50 % too large on a loaded machine)."""
+    which needs no exact angle (the fit of clock-paired readings takes the pairing's timing errors into
+    its amplitude, 50 % too large on a loaded machine): the larger of the two directions' whose
+    readings cover the circle without a gap wider than `COVERAGE_GAP_DEG` (gaps only lower it; a
+    starved sampler may leave one direction a short arc); None when neither does."""
     if series.fit is not None and series.sampling == "triggered":
         return "harmonic", series.fit.amplitude_v
     halves = []
     for direction in ("fwd", "rev"):
-        volts = [v for v, d in zip(series.volts, series.directions, strict=True) if d == direction]
-        if len(volts) >= MIN_SAMPLES:
+        rows = [
+            (a % 360.0, v)
+            for a, v, d in zip(series.angles_deg, series.volts, series.directions, strict=True)
+            if d == direction
+        ]
+        if len(rows) < MIN_SAMPLES:
+            continue
+        angles = sorted(a for a, _ in rows)
+        gaps = [b - a for a, b in pairwise(angles)] + [angles[0] + 360.0 - angles[-1]]
+        if max(gaps) <= COVERAGE_GAP_DEG:
+            volts = [v for _, v in rows]
             halves.append((max(volts) - min(volts)) / 2.0)
-    return ("peak_to_peak", sum(halves) / len(halves)) if len(halves) == 2 else None
+    return ("peak_to_peak", max(halves)) if halves else None
 
 
 def rotation_s(occurrence: Occurrence, values: Values) -> float:

@@ -4,16 +4,20 @@ the azimuth step judges it against m·(h + σ) and gives the solver the Earth-ra
 
 from __future__ import annotations
 
+import math
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from app.engine.sampled_series import SampledSeries
 from app.maths.earth import EARTH_RATE_DPH
 from app.procedures.loader import load
 from app.procedures.shipped import procedure_path
 from app.session import Bench, Session
 from app.station import load_station
+from app.steps.series import signal_amplitude
 from app.storage.store import Store
 from drivers.sim.bench import SimulatedBench, default_model
 
@@ -130,3 +134,26 @@ def test_the_guard_takes_all_its_inputs_or_none(tmp_path: Path) -> None:
     broken.write_text(cut, encoding="utf-8")
     with pytest.raises(Exception, match=r"stage3_kpa5\.yaml:\d+:\d+: .*azimuth takes dus_noise_v with"):
         load(broken)
+
+
+def _sampled(arcs_deg: dict[str, tuple[float, float, float]], amplitude_v: float = 0.8) -> SampledSeries:
+    """Readings U = A·cos(ε − 30°) − 0.05 V over each direction's arc (start, stop, step)."""
+    directions, angles, volts = [], [], []
+    for direction, (start, stop, step) in arcs_deg.items():
+        for angle in np.arange(start, stop, step):
+            directions.append(direction)
+            angles.append(float(angle))
+            volts.append(amplitude_v * math.cos(math.radians(angle - 30.0)) - 0.05)
+    return SampledSeries([], "clock", None, directions, angles, volts)
+
+
+def test_the_clock_paired_amplitude_is_the_peak_to_peak_of_a_direction_that_covers_the_circle() -> None:
+    whole = signal_amplitude(_sampled({"fwd": (0, 720, 7), "rev": (720, 0, -11)}))
+    assert whole is not None and whole[0] == "peak_to_peak"
+    assert 0.8 * math.cos(math.radians(5.5)) <= whole[1] <= 0.8
+    # a starved forward direction, a short arc away from the peaks: the reverse one alone counts
+    starved = signal_amplitude(_sampled({"fwd": (100, 250, 5), "rev": (360, 0, -10)}))
+    assert starved is not None and starved[1] == pytest.approx(0.8, rel=1e-2)
+    # gaps of exactly 60° still count, wider ones do not
+    assert signal_amplitude(_sampled({"fwd": (0, 360, 60), "rev": (360, 0, -60)})) is not None
+    assert signal_amplitude(_sampled({"fwd": (0, 360, 61), "rev": (360, 0, -61)})) is None
