@@ -9,11 +9,11 @@ Why it is built this way:
   a stop decided by the driver's polling would come a poll and a reply late, more on a slow line or
   after a retry, and the platform would turn past its turns and trip the comparator again (in the
   simulator at 1000×, a millisecond of scheduling is a second of turning). The target is the n
-  turns and ``overrun_deg`` more: the comparator sees the ДУС signal late by its delay τ, so a
-  crossing in the last τ·speed degrees of a direction would trip only after the drive had stopped,
-  at the standstill angle, which is no reading; stopping exactly at n turns would then lose one trip
-  in one direction whenever a crossing lies that close to where the series started, and a one-turn
-  series its only pair.
+  turns and ``overrun_deg`` more: the comparator trips k = h + l past a zero crossing of the ДУС
+  signal (l = τ·speed, its lag; h the angle the signal takes to get past the hysteresis), so a
+  crossing near where the series started would trip only after the drive had stopped, at the
+  standstill angle, which is no reading; a direction would lose that trip, and a one-turn series
+  its only pair, unless the overrun is at least 2h + l (docs/instruments.md).
 * The drive's FIFO holds only 64 trips; each poll reads the whole status and up to 16 events in one
   request, then acknowledges what it read by the sequence number of the newest event taken
   (EVENT_ACK: "everything up to s is taken"). Reads and acknowledgements are both idempotent, so
@@ -85,8 +85,9 @@ class ModbusPlatform:
     ``poll_interval_s``: the longest pause between polls while rotating (shorter near the target).
     ``stall_timeout_s``: how long TRAVEL may stand still while RUN=1, or the drive take to stop.
     ``settle_s``: after the final stop, how long to wait for trips of the lagging ДУС signal.
-    ``overrun_deg``: how far past its n turns each direction goes (module doc): at least the ДУС's
-    lag as platform travel, delay × speed (0.2 s at 6 °/s: 1.2°; the stage 2 experiments add more).
+    ``overrun_deg``: how far past its n turns each direction goes (module doc): at least 2h + l, h the
+    hysteresis as an angle of the signal, l the ДУС's lag as travel (the simulated bench needs 18°
+    in stage 3's most tilted positions, 11° in stage 2; 30° by default).
     Made safe (`drivers.protocols.SafeState`) by stopping, before anything else.
     """
 
@@ -106,7 +107,7 @@ class ModbusPlatform:
         poll_interval_s: float = 0.05,
         stall_timeout_s: float = 10.0,
         settle_s: float = 0.2,
-        overrun_deg: float = 10.0,
+        overrun_deg: float = 30.0,
         on_event: Callable[[ComparatorEvent], None] | None = None,
     ) -> None:
         if not (math.isfinite(overrun_deg) and overrun_deg >= 0):

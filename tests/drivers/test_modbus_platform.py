@@ -244,20 +244,31 @@ def test_noise_free_series_recovers_eps_n(
     assert progress[-1].remaining_s == 0.0
 
 
-def test_no_trip_is_lost_to_the_lag_at_the_end_of_the_turns(
+def test_no_trip_is_lost_to_the_lag_and_the_hysteresis_at_the_end_of_the_turns(
     model: DeviceModel, server: SimModbusServer, platform: ModbusPlatform
 ) -> None:
-    """A crossing just before the start angle trips the comparator, going forward, τ·speed after
-    the platform has made its turn: stopped exactly there, it trips at the standstill angle (no
-    reading) and the forward direction is left one trip short; overrun_deg more of turning keeps it."""
+    """A zero crossing c of the ДУС signal trips the comparator k = h + l past it going forward and k
+    before it going back: l the lag τ·speed, h the angle the signal takes to get past the hysteresis.
+    A direction of n turns plus an overrun o from A misses c when A + o − h < c < A + h + l: tripped
+    after the stop, at the standstill angle (no reading), and not armed for c + 360° either. Started
+    in the middle of that window, a one-turn series loses a pair with no overrun and with 10° (enough
+    for the lag alone; this comparator's h is about 7°), and keeps every pair with the default."""
     lag_deg = model.dus_delay_s * 30.0
     first = platform.run_series(1, 30.0)
-    crossing_deg = next(e.angle_deg for e in first if e.direction == "fwd") - lag_deg
-    for overrun_deg, forward_trips in ((0.0, 1), (platform.overrun_deg, 2)):
-        model.set_angle_deg(crossing_deg + lag_deg / 2)
+    forward_up = next(e.angle_deg for e in first if e.direction == "fwd" and e.slope == "up")
+    back_down = min(
+        (e.angle_deg for e in first if (e.direction, e.slope) == ("rev", "down")),
+        key=lambda r: (forward_up - r) % 360.0,
+    )
+    split_deg = (forward_up - back_down) % 360.0 / 2.0
+    crossing_deg = back_down + split_deg
+    assert 2.0 * split_deg - lag_deg > 10.0, "the window exists for a 10° overrun"
+    for overrun_deg, keeps_every_pair in ((0.0, False), (10.0, False), (platform.overrun_deg, True)):
+        model.set_angle_deg((crossing_deg - (overrun_deg + lag_deg) / 2.0) % 360.0)
         with ModbusPlatform(host="127.0.0.1", port=server.port, timeout_s=TIMEOUT_S, overrun_deg=overrun_deg) as p:
             events = p.run_series(1, 30.0)
-        assert sum(e.direction == "fwd" for e in events) == forward_trips, (overrun_deg, events)
+        kinds = {(e.direction, e.slope) for e in events}
+        assert (len(kinds) == 4) == keeps_every_pair, (overrun_deg, events)
     with pytest.raises(ValueError, match="overrun_deg"):
         ModbusPlatform(host="127.0.0.1", port=server.port, overrun_deg=-1.0)
 
