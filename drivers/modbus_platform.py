@@ -183,7 +183,7 @@ class ModbusPlatform:
             raise ValueError(f"speed must be a positive number of °/s, not {speed_dps!r}")
         if sampling is not None and not (math.isfinite(sampling.step_deg) and sampling.step_deg > 0):
             raise ValueError(f"the sampling step must be a positive number of degrees, not {sampling.step_deg!r}")
-        target = float_to_registers(360.0 * turns + self.overrun_deg)
+        target = float_to_registers(360.0 * turns + self._overrun_deg(sampling))
         series = _Series(registers_to_float(*target), 360.0 * turns, progress, on_event or self.on_event)
         try:
             self.stop()
@@ -214,6 +214,20 @@ class ModbusPlatform:
             self._stop_noting_failure(exc)
             raise
         return series.events
+
+    def _overrun_deg(self, sampling: SamplingLegs | None) -> float:
+        """``overrun_deg``; for a sampled series, up to half a step past a multiple of the step.
+
+        A direction runs from one end to the other by 360°·turns plus the overrun, and the step
+        divides the turn: with an overrun that is a whole number of steps, both ends of a direction
+        lie on multiples whenever one does (a series started at 0°, the simulator's rest), and the
+        pulse count cannot tell the float32 ends apart: the angles of a whole direction came out
+        one step off (`pulse_angles_deg`). Half a step off, at most one end is ever near a multiple.
+        """
+        if sampling is None:
+            return self.overrun_deg
+        step_deg = registers_to_float(*float_to_registers(sampling.step_deg))
+        return (math.ceil(self.overrun_deg / step_deg) + 0.5) * step_deg
 
     def _set_sample_step(self, step_deg: float) -> float:
         """SAMPLE_STEP; the step as the drive holds it (float32), which sets where its pulses fall."""

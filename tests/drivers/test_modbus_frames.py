@@ -76,7 +76,7 @@ DIRECTION_FWD, DIRECTION_REV = frame("01 06 00 01 00 00 D8 0A"), frame("01 06 00
 ACK_1 = frame("01 06 00 04 00 01 09 CB")  # taken through event number 1
 SPEED_6 = (frame("01 10 00 02 00 02 04 40 C0 00 00 67 8A"), frame("01 10 00 02 00 02 E0 08"))
 TARGET_1 = (frame("01 10 00 07 00 02 04 3F 80 00 00 BF B5"), frame("01 10 00 07 00 02 F0 09"))
-TARGET_1_5 = (frame("01 10 00 07 00 02 04 3F C0 00 00 BE 61"), frame("01 10 00 07 00 02 F0 09"))
+TARGET_1_75 = (frame("01 10 00 07 00 02 04 3F E0 00 00 BF AB"), frame("01 10 00 07 00 02 F0 09"))
 POLL = frame("01 04 00 00 00 48 F0 3C")
 
 
@@ -301,32 +301,33 @@ class Recorder:
 
 
 def test_a_sampled_series_frame_by_frame() -> None:
-    """A 1° series each way from 10° with a 0.5° step and 0.5° of overrun: the step written after
-    TARGET (1.5°), the start angle read before each direction, the voltmeter armed for the 1° alone
-    (the overrun's pulse comes after those), SAMPLE_COUNT read after each stop, the pulses' angles
-    handed over, the output off."""
+    """A 1° series each way from 10° with a 0.5° step and 0.5° of overrun: TARGET 1.75° (the overrun
+    taken to half a step past a multiple, so that the two ends of a direction are never both on a
+    multiple), the step written after it, the start angle read before each direction, the voltmeter
+    armed for the 1° alone (the overrun's pulses come after those), SAMPLE_COUNT read after each
+    stop, the pulses' angles handed over, the output off."""
     script = [
         (RUN_0, RUN_0),
         (POLL, poll_reply(10.0, 0.0, 0, first_seq=1)),
         SPEED_6,
-        TARGET_1_5,
+        TARGET_1_75,
         write_step(0.5),
         (READ_ANGLE, with_crc(bytes.fromhex("01 04 04") + struct.pack(">f", 10.0))),
         (DIRECTION_FWD, DIRECTION_FWD),
         (RUN_1, RUN_1),
         (POLL, poll_reply(11.0, 1.0, 0b11, first_seq=1, sample_count=2)),
-        (POLL, poll_reply(11.5, 1.5, 0, first_seq=1, sample_count=3)),  # stopped itself at TARGET
+        (POLL, poll_reply(11.75, 1.75, 0, first_seq=1, sample_count=3)),  # stopped itself at TARGET
         (RUN_0, RUN_0),
-        (POLL, poll_reply(11.5, 1.5, 0, first_seq=1, sample_count=3)),
+        (POLL, poll_reply(11.75, 1.75, 0, first_seq=1, sample_count=3)),
         (READ_SAMPLE_COUNT, sample_count_reply(3)),
-        (READ_ANGLE, with_crc(bytes.fromhex("01 04 04") + struct.pack(">f", 11.5))),
+        (READ_ANGLE, with_crc(bytes.fromhex("01 04 04") + struct.pack(">f", 11.75))),
         (DIRECTION_REV, DIRECTION_REV),
         (RUN_1, RUN_1),
-        (POLL, poll_reply(10.0, -1.5, 0, first_seq=1, sample_count=3)),
+        (POLL, poll_reply(10.0, -1.75, 0, first_seq=1, sample_count=4)),
         (RUN_0, RUN_0),
-        (POLL, poll_reply(10.0, -1.5, 0, first_seq=1, sample_count=3)),
-        (READ_SAMPLE_COUNT, sample_count_reply(3)),
-        (POLL, poll_reply(10.0, -1.5, 0, first_seq=1, sample_count=3)),
+        (POLL, poll_reply(10.0, -1.75, 0, first_seq=1, sample_count=4)),
+        (READ_SAMPLE_COUNT, sample_count_reply(4)),
+        (POLL, poll_reply(10.0, -1.75, 0, first_seq=1, sample_count=4)),
         write_step(0.0),
     ]
     recorder = Recorder()
@@ -338,7 +339,7 @@ def test_a_sampled_series_frame_by_frame() -> None:
         ("starting", "fwd", pytest.approx(1.0)),
         ("stopped", "fwd", [10.5, 11.0, 11.5]),
         ("starting", "rev", pytest.approx(1.0)),
-        ("stopped", "rev", [11.0, 10.5, 10.0]),
+        ("stopped", "rev", [11.5, 11.0, 10.5, 10.0]),
     ]
 
 
@@ -348,7 +349,7 @@ def test_a_drive_without_the_sampling_output_is_named() -> None:
         (RUN_0, RUN_0),
         (POLL, poll_reply(10.0, 0.0, 0, first_seq=1)),
         SPEED_6,
-        TARGET_1,
+        (frame("01 10 00 07 00 02 04 3F A0 00 00 BE 7F"), TARGET_1[1]),  # 1.25°: no overrun, half a step
         (write_step(0.5)[0], refused),
         (RUN_0, RUN_0),
     ]
