@@ -203,7 +203,7 @@ class ModbusPlatform:
                     self._turn(series, direction)
                 else:
                     self._sampled_turn(series, direction, sampling, step_deg)
-            self._settle(series)
+                self._settle(series)
             if sampling is not None:
                 self._set_sample_step(0.0)
         except DriverError as exc:
@@ -312,7 +312,9 @@ class ModbusPlatform:
                 time.sleep(self.poll_interval_s)
 
     def _settle(self, series: _Series) -> None:
-        """Collect the trips still due after the final stop (the ДУС signal lags the platform)."""
+        """Collect the trips still due after a stop (the ДУС signal lags the platform), before the
+        reverse direction starts too: a trip due after the stop then comes at the standstill angle and
+        is dropped, never taken, late, for a trip of the reverse direction at an angle it turned to."""
         time.sleep(self.settle_s)
         for _ in range(_DRAIN_POLLS):
             if not self._poll_and_take(series)[1]:

@@ -191,6 +191,7 @@ def test_a_series_frame_by_frame() -> None:
         (ACK_1, ACK_1),
         (RUN_0, RUN_0),
         (POLL, poll_reply(11.0, 1.0, 0, first_seq=2)),
+        (POLL, poll_reply(11.0, 1.0, 0, first_seq=2)),  # after settle_s: no late trips before reversing
         (DIRECTION_REV, DIRECTION_REV),
         (RUN_1, RUN_1),
         (POLL, poll_reply(10.0, -1.0, 0, first_seq=2)),
@@ -222,6 +223,7 @@ def test_a_lost_acknowledgement_is_repeated_and_a_trip_shown_again_is_taken_once
         (RUN_0, RUN_0),
         (POLL, poll_reply(11.0, 1.0, 0, [(10.5, 1, 0)], first_seq=1)),
         (ACK_1, ACK_1),
+        (POLL, poll_reply(11.0, 1.0, 0, first_seq=2)),
         (DIRECTION_REV, DIRECTION_REV),
         (RUN_1, RUN_1),
         (POLL, poll_reply(10.0, -1.0, 0, first_seq=2)),
@@ -320,6 +322,7 @@ def test_a_sampled_series_frame_by_frame() -> None:
         (RUN_0, RUN_0),
         (POLL, poll_reply(11.75, 1.75, 0, first_seq=1, sample_count=3)),
         (READ_SAMPLE_COUNT, sample_count_reply(3)),
+        (POLL, poll_reply(11.75, 1.75, 0, first_seq=1, sample_count=3)),  # after settle_s
         (READ_ANGLE, with_crc(bytes.fromhex("01 04 04") + struct.pack(">f", 11.75))),
         (DIRECTION_REV, DIRECTION_REV),
         (RUN_1, RUN_1),
