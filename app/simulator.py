@@ -21,13 +21,14 @@ from typing import Any
 
 from app.errors import NpoError
 from app.station import Station
+from drivers.texts import DEFAULT_LANG
 
 START_TIMEOUT_S = 30.0
 
 
 @contextlib.contextmanager
 def simulator_process(
-    *, seed: int = 1, trimmed: bool = False, lang: str = "en", folder: Path | None = None
+    *, seed: int = 1, trimmed: bool = False, lang: str = DEFAULT_LANG, folder: Path | None = None
 ) -> Iterator[Path]:
     """Start `npo sim`, yield the station file it wrote, stop it (SIGTERM, then kill) afterwards.
 

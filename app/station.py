@@ -33,6 +33,7 @@ from app.procedures.nodes import (
 )
 from drivers.errors import DriverError
 from drivers.protocols import ROLES, Instrument, Operator, lacks
+from drivers.texts import DEFAULT_LANG
 from drivers.vocabulary import INSTRUMENTS
 
 COMMON = {"driver", "serial", "calibration_due"}
@@ -251,7 +252,7 @@ def _site(node: yaml.Node, reader: f.Reader) -> Site | None:
         latitude = None
     height = _number(raw["height_m"], reader, "height_m") if "height_m" in raw else 0.0
     gravity = _scalar(raw["gravity"]) if "gravity" in raw and isinstance(raw["gravity"], yaml.ScalarNode) else "seed"
-    lang = _scalar(raw["lang"]) if "lang" in raw and isinstance(raw["lang"], yaml.ScalarNode) else "ru"
+    lang = _scalar(raw["lang"]) if "lang" in raw and isinstance(raw["lang"], yaml.ScalarNode) else DEFAULT_LANG
     if lang not in ("ru", "en"):
         reader.bad(raw["lang"], f"lang is ru or en, not {lang!r}")
     name = _scalar(raw["name"]) if "name" in raw and isinstance(raw["name"], yaml.ScalarNode) else "laboratory"

@@ -1,6 +1,6 @@
 """The εN estimators' efficiency on the simulator: bound² ÷ measured variance at a stated noise level.
 
-The condition is the simulator's default maquette (zero −55 mV, delay 0.2 s, comparator hysteresis
+The condition is the simulator's default engineering model (zero −55 mV, delay 0.2 s, comparator hysteresis
 ±50 mV, 6 °/s, 2 turns each way, the voltmeter at 10 readings/s) with the ДУС noise at 0.1 mV rms:
 there the noise's own slope is 0.16 of the signal's at a crossing, the regime where a comparator trip
 errs by the noise over the slope and the method's expected spread σ/(A·√4n) holds (docs/accuracy.md).

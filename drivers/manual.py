@@ -17,9 +17,10 @@ from __future__ import annotations
 import math
 
 from drivers.angles import format_dms
-from drivers.operator import Lang, OperatorAbort
+from drivers.operator import OperatorAbort, limits_text, shown_number
 from drivers.protocols import Operator, StandPosition
-from drivers.vocabulary import POINTINGS, RESISTORS, SENSORS, SPINDLES, Pointing, Sensor, Spindle
+from drivers.texts import LANGS, Lang, quantity, term, text
+from drivers.vocabulary import POINTINGS, SENSORS, SPINDLES, Pointing, Sensor, Spindle
 
 PSI_RANGE_DEG = (0.0, 360.0)
 THETA_RANGE_DEG = (-40.0, 40.0)
@@ -27,78 +28,8 @@ PHI_RANGE_DEG = (-50.0, 50.0)
 ACCURACY_DISTRIBUTIONS = ("normal", "rectangular")
 """How a certificate states an accuracy: a standard deviation, or the half-width of a limit."""
 
-_TEXTS: dict[str, dict[str, str]] = {
-    "en": {
-        "azimuth": "{name}: sight the platform mirror with the 1Г17 gyrocompass and enter its azimuth",
-        "stand_set": "{name}: set the stand to Ψ = {psi}, Θ = {theta}, Φ = {phi}. "
-        "Is it set exactly? (no: enter the vernier readings)",
-        "stand_read": "{name}: vernier reading of {angle}",
-        "quadrant": "{name}: enter the optical quadrant reading",
-        "quadrant_of": "{name}: enter the optical quadrant reading of {subject}",
-        "spindle": "{name}: set the spindle {orientation} (check it with the optical quadrant)",
-        "vertical": "vertical",
-        "horizontal": "horizontal",
-        "head_set": "{name}: turn the dividing head to {angle}. Is it set exactly? (no: enter the reading)",
-        "head_read": "{name}: dividing head reading",
-        "mount": "{name}: mount the device with the {axis} {pointing}",
-        "accel_x": "accelerometer X axis",
-        "accel_y": "accelerometer Y axis",
-        "dus_x": "ДУС channel X axis",
-        "dus_y": "ДУС channel Y axis",
-        "to_horizontal": "horizontal",
-        "to_up": "pointing up",
-        "to_down": "pointing down",
-        "to_north": "pointing north",
-        "to_south": "pointing south",
-        "to_east": "pointing east",
-        "to_west": "pointing west",
-        "conditions_set": "{name}: set the ДУС signal conditions: delay {delay_s:g} s, "
-        "noise {noise_v:g} V. Set as given? (no: enter the values set)",
-        "delay": "{name}: delay introduced",
-        "noise": "{name}: noise level introduced",
-        "trim": "{name}: trim {resistor}: the reading is {value:.6g} {unit}, {direction}; the target is {target}",
-        "raise": "raise it",
-        "lower": "lower it",
-        "hold": "keep it",
-        "trimmed": "{name}: {resistor} trimmed? (Enter to read again)",
-        "declined": "{name}: the operator did not confirm: {prompt}",
-    },
-    "ru": {
-        "azimuth": "{name}: наведите гирокомпас 1Г17 на зеркало платформы и введите азимут",
-        "stand_set": "{name}: установите стенд в Ψ = {psi}, Θ = {theta}, Φ = {phi}. "
-        "Установлено точно? (нет: ввести отсчёты по нониусам)",
-        "stand_read": "{name}: отсчёт по нониусу {angle}",
-        "quadrant": "{name}: введите отсчёт оптического квадранта",
-        "quadrant_of": "{name}: введите отсчёт оптического квадранта: {subject}",
-        "spindle": "{name}: установите шпиндель {orientation} (проверьте оптическим квадрантом)",
-        "vertical": "вертикально",
-        "horizontal": "горизонтально",
-        "head_set": "{name}: поверните делительную головку на {angle}. Установлено точно? (нет: ввести отсчёт)",
-        "head_read": "{name}: отсчёт делительной головки",
-        "mount": "{name}: установите прибор так, чтобы {axis} {pointing}",
-        "accel_x": "ось акселерометра X",
-        "accel_y": "ось акселерометра Y",
-        "dus_x": "ось канала X ДУС",
-        "dus_y": "ось канала Y ДУС",
-        "to_horizontal": "была горизонтальна",
-        "to_up": "была направлена вверх",
-        "to_down": "была направлена вниз",
-        "to_north": "была направлена на север",
-        "to_south": "была направлена на юг",
-        "to_east": "была направлена на восток",
-        "to_west": "была направлена на запад",
-        "conditions_set": "{name}: задайте условия сигнала ДУС: задержка {delay_s:g} с, "
-        "шум {noise_v:g} В. Задано точно? (нет: ввести заданные значения)",
-        "delay": "{name}: введённая задержка",
-        "noise": "{name}: введённый уровень шума",
-        "trim": "{name}: подстройте {resistor}: показание {value:.6g} {unit}, {direction}; цель {target}",
-        "raise": "увеличьте",
-        "lower": "уменьшите",
-        "hold": "сохраните",
-        "trimmed": "{name}: {resistor} подстроен? (Enter — измерить снова)",
-        "declined": "{name}: оператор не подтвердил: {prompt}",
-    },
-}
+VERNIER_PLAUSIBLE = 5.0
+"""A vernier reading more than this many times the vernier's accuracy from the setting is asked again."""
 
 
 def _wrap_360(angle_deg: float) -> float:
@@ -114,13 +45,13 @@ def _check_range(name: str, what: str, value_deg: float, limits_deg: tuple[float
         raise ValueError(f"{name}: {what} = {value_deg:g}° is outside the range {low:g}° … {high:g}°")
 
 
-def trim_target(low: float | None, high: float | None, unit: str) -> str:
+def trim_target(low: float | None, high: float | None, unit: str, lang: str) -> str:
     """The limits a trim aims at, as the operator is told them."""
     if low is not None and high is not None:
-        return f"{low:g} … {high:g} {unit}"
+        return limits_text(low, high, unit, lang)
     if low is not None:
-        return f"≥ {low:g} {unit}"
-    return f"≤ {high:g} {unit}" if high is not None else "—"
+        return f"≥ {shown_number(low, unit, lang)}"
+    return f"≤ {shown_number(high, unit, lang)}" if high is not None else "—"
 
 
 class _ManualInstrument:
@@ -129,10 +60,9 @@ class _ManualInstrument:
     kind = "instrument"
 
     def __init__(self, name: str, operator: Operator, *, serial: str | None = None, lang: Lang = "en") -> None:
-        if lang not in _TEXTS:
-            raise ValueError(f"lang must be one of {sorted(_TEXTS)}, not {lang!r}")
-        self.name, self.operator, self.serial = name, operator, serial
-        self._texts = _TEXTS[lang]
+        if lang not in LANGS:
+            raise ValueError(f"lang must be one of {sorted(LANGS)}, not {lang!r}")
+        self.name, self.operator, self.serial, self.lang = name, operator, serial, lang
 
     def identity(self) -> str:
         return f"manual: {self.kind}" + (f", s/n {self.serial}" if self.serial else "")
@@ -141,12 +71,14 @@ class _ManualInstrument:
         """Nothing to release: the instrument is the operator's eyes and hands."""
 
     def _text(self, key: str, **values: object) -> str:
-        return self._texts[key].format(name=self.name, **values)
+        """The prompt ``manual.<key>`` in the instrument's language; the prompts name the instrument in
+        words, so they carry no station name."""
+        return text(f"manual.{key}", self.lang, **values)
 
     def _confirm_or_abort(self, prompt: str, key: str) -> None:
         """For a step the run cannot do without: not confirming it stops the run."""
         if not self.operator.confirm(prompt, key=key):
-            raise OperatorAbort(self._text("declined", prompt=prompt))
+            raise OperatorAbort(f"{self.name}: {self._text('declined', prompt=prompt)}")
 
 
 class ManualGyrocompass(_ManualInstrument):
@@ -223,7 +155,11 @@ class ManualStand(_ManualInstrument):
         return self.tilt_resolution_arcmin / 60.0
 
     def set_position(self, psi_deg: float, theta_deg: float, phi_deg: float) -> StandPosition:
-        """Have the operator set the stand; the nominal angles if confirmed, else the vernier readings."""
+        """Have the operator set the stand; the nominal angles if confirmed, else the vernier readings.
+
+        A reading more than `VERNIER_PLAUSIBLE` times its vernier's accuracy from the setting is asked
+        again with the difference shown; one the operator confirms is kept, and the difference is
+        given in the position's ``remarks`` (a deviation the protocol reports)."""
         _check_range(self.name, "Ψ", psi_deg, PSI_RANGE_DEG)
         _check_range(self.name, "Θ", theta_deg, THETA_RANGE_DEG)
         _check_range(self.name, "Φ", phi_deg, PHI_RANGE_DEG)
@@ -232,10 +168,41 @@ class ManualStand(_ManualInstrument):
         )
         if self.operator.confirm(prompt, key="stand.set"):
             return StandPosition(_wrap_360(psi_deg), theta_deg, phi_deg, from_verniers=False)
-        psi = _wrap_360(self.operator.ask_angle(self._text("stand_read", angle="Ψ"), *PSI_RANGE_DEG, key="stand.psi"))
-        theta = self.operator.ask_angle(self._text("stand_read", angle="Θ"), *THETA_RANGE_DEG, key="stand.theta")
-        phi = self.operator.ask_angle(self._text("stand_read", angle="Φ"), *PHI_RANGE_DEG, key="stand.phi")
-        return StandPosition(psi, theta, phi, from_verniers=True)
+        remarks: list[str] = []
+        psi = _wrap_360(self._vernier("Ψ", "psi", psi_deg, PSI_RANGE_DEG, self.psi_resolution_deg, remarks))
+        theta = self._vernier("Θ", "theta", theta_deg, THETA_RANGE_DEG, self.theta_resolution_deg, remarks)
+        phi = self._vernier("Φ", "phi", phi_deg, PHI_RANGE_DEG, self.phi_resolution_deg, remarks)
+        return StandPosition(psi, theta, phi, from_verniers=True, remarks=tuple(remarks))
+
+    def _vernier(
+        self,
+        symbol: str,
+        angle: str,
+        set_deg: float,
+        range_deg: tuple[float, float],
+        accuracy_deg: float,
+        remarks: list[str],
+    ) -> float:
+        """One vernier reading, asked again while it is implausibly far from the setting and the
+        operator does not confirm it."""
+        limit_deg = VERNIER_PLAUSIBLE * accuracy_deg
+        while True:
+            read_deg = self.operator.ask_angle(self._text("stand_read", angle=symbol), *range_deg, key=f"stand.{angle}")
+            difference_deg = read_deg - set_deg
+            if angle == "psi":
+                difference_deg = (difference_deg + 180.0) % 360.0 - 180.0
+            if abs(difference_deg) <= limit_deg:
+                return read_deg
+            shown = {
+                "angle": symbol,
+                "read": format_dms(read_deg, 0),
+                "set": format_dms(set_deg, 0),
+                "difference": format_dms(difference_deg, 0),
+                "limit": format_dms(limit_deg, 0),
+            }
+            if self.operator.confirm(self._text("stand_far", **shown), key=f"stand.far.{angle}"):
+                remarks.append(self._text("stand_deviation", **shown))
+                return read_deg
 
 
 class ManualQuadrant(_ManualInstrument):
@@ -261,7 +228,8 @@ class ManualQuadrant(_ManualInstrument):
 
     def read_angle_deg(self, subject: str | None = None) -> float:
         """The quadrant reading; ``subject`` names what is measured (e.g. "the spindle") in the prompt."""
-        prompt = self._text("quadrant_of", subject=subject) if subject else self._text("quadrant")
+        shown = term("subject", subject, self.lang) if subject else None
+        prompt = self._text("quadrant_of", subject=shown) if shown else self._text("quadrant")
         return self.operator.ask_angle(prompt, *self.range_deg, key="quadrant.angle")
 
 
@@ -289,7 +257,8 @@ class ManualDividingHead(_ManualInstrument):
         """Have the operator set the spindle; raises OperatorAbort if they do not confirm it."""
         if orientation not in SPINDLES:
             raise ValueError(f"{self.name}: the spindle is vertical or horizontal, not {orientation!r}")
-        self._confirm_or_abort(self._text("spindle", orientation=self._texts[orientation]), "dividing_head.spindle")
+        orientation_words = term("spindle", orientation, self.lang)
+        self._confirm_or_abort(self._text("spindle", orientation=orientation_words), "dividing_head.spindle")
 
     def mount(
         self,
@@ -302,7 +271,7 @@ class ManualDividingHead(_ManualInstrument):
                 f"{self.name}: mount takes an axis of {SENSORS} and a pointing of "
                 f"{POINTINGS}, not {axis!r}, {pointing!r}"
             )
-        prompt = self._text("mount", axis=self._texts[axis], pointing=self._texts[f"to_{pointing}"])
+        prompt = self._text("mount", axis=term("axis", axis, self.lang), pointing=term("pointing", pointing, self.lang))
         self._confirm_or_abort(prompt, "dividing_head.mount")
 
     def set_angle(self, angle_deg: float) -> float:
@@ -320,7 +289,10 @@ class ManualConditions(_ManualInstrument):
     def apply(self, *, delay_s: float, noise_v: float) -> dict[str, float]:
         """Have the operator introduce the conditions; the nominal values if confirmed, else those set."""
         if self.operator.confirm(
-            self._text("conditions_set", delay_s=delay_s, noise_v=noise_v), key="dus_conditions.set"
+            self._text(
+                "conditions_set", delay=quantity(delay_s, "s", self.lang), noise=quantity(noise_v, "V", self.lang)
+            ),
+            key="dus_conditions.set",
         ):
             return {"delay_s": delay_s, "noise_v": noise_v}
         delay = self.operator.ask_number(self._text("delay"), "s", 0.0, key="dus_conditions.delay_s")
@@ -336,12 +308,17 @@ class ManualTrims(_ManualInstrument):
     def trim(self, resistor: str, value: float, low: float | None, high: float | None, unit: str) -> None:
         """Tell the operator which way to trim ``resistor`` and wait until they have; the caller reads
         again. Not confirming stops the run (OperatorAbort)."""
-        label = RESISTORS.get(resistor, resistor)
+        label = term("resistor", resistor, self.lang)
         direction = (
             "raise" if low is not None and value < low else "lower" if high is not None and value > high else "hold"
         )
-        target = trim_target(low, high, unit)
         self.operator.show(
-            self._text("trim", resistor=label, value=value, unit=unit, direction=self._texts[direction], target=target)
+            self._text(
+                "trim",
+                resistor=label,
+                value=quantity(value, unit, self.lang),
+                direction=self._text(direction),
+                target=trim_target(low, high, unit, self.lang),
+            )
         )
         self._confirm_or_abort(self._text("trimmed", resistor=label), f"trim.{resistor}")

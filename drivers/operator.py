@@ -17,9 +17,10 @@ from dataclasses import dataclass
 from typing import Literal, TextIO
 
 from drivers.angles import AngleFormatError, parse_angle
+from drivers.texts import DIGITS, LANGS, Lang, decimal, quantity, term, text
 
 Kind = Literal["confirm", "number", "angle", "choice", "text"]
-Lang = Literal["en", "ru"]
+__all__ = ["Lang", "OperatorAbort", "Question", "ScriptedOperator", "TerminalOperator", "parse_answer"]
 
 
 class OperatorAbort(Exception):
@@ -64,59 +65,23 @@ class TranscriptEntry:
     key: str | None = None
 
 
-_TEXTS: dict[str, dict[str, str]] = {
-    "en": {
-        "not_number": "{answer!r} is not a number",
-        "not_finite": "{answer!r} is not a finite number",
-        "below": "{value} is below the lower limit {limit}",
-        "above": "{value} is above the upper limit {limit}",
-        "not_yes_no": "{answer!r}: answer y (yes) or n (no)",
-        "not_choice": "{answer!r} is not one of the choices: {choices}",
-        "wrong_type": "{answer!r} is not an answer to this question",
-        "try_again": "try again",
-        "confirm_hint": "[Enter = yes, n = no]",
-        "angle_hint": "° ′ ″ or decimal degrees",
-        "ok": "OK",
-        "low": "LOW",
-        "high": "HIGH",
-        "eof": "input ended while waiting for an answer to {prompt!r}",
-        "exhausted": "the scripted operator has no answer left for {prompt!r}",
-        "attempts": "no valid answer to {prompt!r} after {attempts} attempts",
-    },
-    "ru": {
-        "not_number": "«{answer}» — не число",
-        "not_finite": "«{answer}» — не конечное число",
-        "below": "{value} меньше нижнего предела {limit}",
-        "above": "{value} больше верхнего предела {limit}",
-        "not_yes_no": "«{answer}»: ответьте д (да) или н (нет)",
-        "not_choice": "«{answer}» нет среди вариантов: {choices}",
-        "wrong_type": "«{answer}» — не ответ на этот вопрос",
-        "try_again": "повторите ввод",
-        "confirm_hint": "[Enter = да, н = нет]",
-        "angle_hint": "° ′ ″ или десятичные градусы",
-        "ok": "НОРМА",
-        "low": "НИЖЕ",
-        "high": "ВЫШЕ",
-        "eof": "ввод закончился в ожидании ответа на «{prompt}»",
-        "exhausted": "у сценария оператора не осталось ответа на «{prompt}»",
-        "attempts": "нет верного ответа на «{prompt}» за {attempts} попыток",
-        "angle": "«{answer}» — не угол: {detail}",
-    },
-}
-
-_ANGLE_PROBLEMS_RU = {
-    "empty": "пустой ввод",
-    "unreadable": "не удаётся прочитать «{rest}» (введите десятичные градусы или градусы ° минуты ′ секунды ″)",
-    "order": "части должны идти в порядке градусы, минуты, секунды, каждая не более одного раза",
-    "fraction": "дробной может быть только последняя часть",
-    "range": "{part} должны быть в [0, 60), а не {value:g}",
-    "no_number": "в записи нет числа",
-}
-_PARTS_RU = {"minutes": "минуты", "seconds": "секунды"}
-
 _YES = {"", "y", "yes", "ok", "+", "д", "да"}
 _NO = {"n", "no", "-", "н", "нет"}
 _NUMBER = re.compile(r"[+\-−]?(?:\d+(?:[.,]\d*)?|[.,]\d+)(?:[eE][+\-−]?\d+)?")
+
+
+def shown_number(value: float, unit: str, lang: str) -> str:
+    """A limit or an entered value as a prompt or a refusal shows it: to the decimals of its unit
+    (`drivers.texts.DIGITS`), without the trailing zeros, with the unit in ``lang`` (``360°``,
+    ``4,89801 В``)."""
+    digits = DIGITS.get("deg" if unit == "°" else unit, 4)
+    shown = decimal(value, digits, lang)
+    if "." in shown or "," in shown:
+        shown = shown.rstrip("0").rstrip(".,")
+    symbol = term("unit", unit, lang)
+    if not symbol:
+        return shown
+    return f"{shown}{symbol}" if symbol in ("°", "′", "″") else f"{shown} {symbol}"
 
 
 def parse_answer(question: Question, answer: object, lang: Lang = "en") -> bool | float | str:
@@ -125,29 +90,32 @@ def parse_answer(question: Question, answer: object, lang: Lang = "en") -> bool 
     Text is what a terminal delivers; a script may also answer a confirmation with a bool and a
     number or an angle with an int or a float.
     """
-    texts = _TEXTS[lang]
     if question.kind == "text":
         if not isinstance(answer, str):
-            raise InvalidAnswer(texts["wrong_type"].format(answer=answer))
+            raise InvalidAnswer(text("answer.wrong_type", lang, answer=answer))
         return answer.strip()
     if question.kind == "confirm":
-        return _parse_confirm(answer, texts)
+        return _parse_confirm(answer, lang)
     if question.kind == "choice":
-        return _parse_choice(question.choices, answer, texts)
+        return _parse_choice(question.choices, answer, lang)
     if isinstance(answer, bool) or not isinstance(answer, (str, int, float)):
-        raise InvalidAnswer(texts["wrong_type"].format(answer=answer))
+        raise InvalidAnswer(text("answer.wrong_type", lang, answer=answer))
     if question.kind == "angle":
-        value, unit = _parse_angle_answer(answer, texts, lang), "°"
+        value, unit = _parse_angle_answer(answer, lang), "°"
     else:
-        value, unit = _parse_number(answer, texts), f" {question.unit}" if question.unit else ""
+        value, unit = _parse_number(answer, lang), question.unit
     if question.low is not None and value < question.low:
-        raise InvalidAnswer(texts["below"].format(value=f"{value:g}{unit}", limit=f"{question.low:g}{unit}"))
+        raise InvalidAnswer(_outside("answer.below", value, question.low, unit, lang))
     if question.high is not None and value > question.high:
-        raise InvalidAnswer(texts["above"].format(value=f"{value:g}{unit}", limit=f"{question.high:g}{unit}"))
+        raise InvalidAnswer(_outside("answer.above", value, question.high, unit, lang))
     return value
 
 
-def _parse_confirm(answer: object, texts: dict[str, str]) -> bool:
+def _outside(key: str, value: float, limit: float, unit: str, lang: Lang) -> str:
+    return text(key, lang, value=shown_number(value, unit, lang), limit=shown_number(limit, unit, lang))
+
+
+def _parse_confirm(answer: object, lang: Lang) -> bool:
     if isinstance(answer, bool):
         return answer
     word = str(answer).strip().casefold()
@@ -155,61 +123,67 @@ def _parse_confirm(answer: object, texts: dict[str, str]) -> bool:
         return True
     if word in _NO:
         return False
-    raise InvalidAnswer(texts["not_yes_no"].format(answer=answer))
+    raise InvalidAnswer(text("answer.not_yes_no", lang, answer=answer))
 
 
-def _parse_choice(choices: Sequence[str], answer: object, texts: dict[str, str]) -> str:
-    word = str(answer).strip()
+def choice_label(choice: str, lang: str) -> str:
+    """How a choice is shown: the engine's words (next, retry, skip, abort) by what they do, any other
+    choice (a procedure's) as written."""
+    return term("choice", choice, lang)
+
+
+def _parse_choice(choices: Sequence[str], answer: object, lang: Lang) -> str:
+    """A choice by its word, its number or the label it is shown with."""
+    word = str(answer).strip().casefold()
     for choice in choices:
-        if word.casefold() == choice.casefold():
+        if word in (choice.casefold(), choice_label(choice, lang).casefold()):
             return choice
     if word.isdigit() and 1 <= int(word) <= len(choices):
         return choices[int(word) - 1]
-    listed = ", ".join(f"{number}) {choice}" for number, choice in enumerate(choices, 1))
-    raise InvalidAnswer(texts["not_choice"].format(answer=answer, choices=listed))
+    listed = ", ".join(f"{number}) {choice_label(choice, lang)}" for number, choice in enumerate(choices, 1))
+    raise InvalidAnswer(text("answer.not_choice", lang, answer=answer, choices=listed))
 
 
-def _parse_number(answer: str | int | float, texts: dict[str, str]) -> float:
+def _parse_number(answer: str | int | float, lang: Lang) -> float:
     if isinstance(answer, str):
-        text = answer.strip()
-        if not _NUMBER.fullmatch(text):
-            raise InvalidAnswer(texts["not_number"].format(answer=answer))
-        return float(text.replace(",", ".").replace("−", "-"))
+        typed = answer.strip()
+        if not _NUMBER.fullmatch(typed):
+            raise InvalidAnswer(text("answer.not_number", lang, answer=answer))
+        return float(typed.replace(",", ".").replace("−", "-"))
     if not math.isfinite(answer):
-        raise InvalidAnswer(texts["not_finite"].format(answer=answer))
+        raise InvalidAnswer(text("answer.not_finite", lang, answer=answer))
     return float(answer)
 
 
-def _parse_angle_answer(answer: str | int | float, texts: dict[str, str], lang: Lang) -> float:
+def _parse_angle_answer(answer: str | int | float, lang: Lang) -> float:
     if not isinstance(answer, str):
-        return _parse_number(answer, texts)
+        return _parse_number(answer, lang)
     try:
         return parse_angle(answer)
     except AngleFormatError as bad:
-        if lang == "en":
-            raise InvalidAnswer(str(bad)) from None
-        detail = _ANGLE_PROBLEMS_RU[bad.problem].format(
-            rest=bad.rest, part=_PARTS_RU.get(bad.part or ""), value=bad.value or 0.0
-        )
-        raise InvalidAnswer(texts["angle"].format(answer=answer, detail=detail)) from None
+        part = term("angle_part", bad.part, lang) if bad.part else ""
+        value = f"{bad.value:g}" if bad.value is not None else ""
+        detail = text(f"angle.{bad.problem}", lang, rest=bad.rest or "", part=part, value=value)
+        raise InvalidAnswer(text("answer.angle", lang, answer=answer, detail=detail)) from None
 
 
-def _limits_text(low: float | None, high: float | None, unit: str) -> str:
+def limits_text(low: float | None, high: float | None, unit: str, lang: str) -> str:
     """``low … high`` with the unit on each limit; an open side is left blank."""
     if low is None and high is None:
         return ""
-    return f"{'' if low is None else f'{low:g}{unit}'} … {'' if high is None else f'{high:g}{unit}'}"
+    shown_low = "" if low is None else shown_number(low, unit, lang)
+    shown_high = "" if high is None else shown_number(high, unit, lang)
+    return f"{shown_low} … {shown_high}"
 
 
 class _DialogueOperator(ABC):
     """The ask / validate / re-ask loop and the transcript, common to both operators."""
 
     def __init__(self, lang: Lang, max_attempts: int | None) -> None:
-        if lang not in _TEXTS:
-            raise ValueError(f"lang must be one of {sorted(_TEXTS)}, not {lang!r}")
+        if lang not in LANGS:
+            raise ValueError(f"lang must be one of {sorted(LANGS)}, not {lang!r}")
         self.lang, self.max_attempts = lang, max_attempts
         self.transcript: list[TranscriptEntry] = []
-        self._texts = _TEXTS[lang]
 
     def confirm(self, prompt: str, *, key: str | None = None) -> bool:
         return bool(self._ask(Question("confirm", prompt, key=key)))
@@ -258,7 +232,7 @@ class _DialogueOperator(ABC):
                 self._refuse(bad.reason)
                 if self.max_attempts is not None and attempt >= self.max_attempts:
                     raise OperatorAbort(
-                        self._texts["attempts"].format(prompt=question.prompt, attempts=attempt)
+                        text("answer.attempts", self.lang, prompt=question.prompt, attempts=attempt)
                     ) from None
                 continue
             self.transcript.append(TranscriptEntry(question.kind, question.prompt, answer, value, key=question.key))
@@ -266,8 +240,9 @@ class _DialogueOperator(ABC):
 
     def _reading_line(self, label: str, value: float, unit: str, low: float | None, high: float | None) -> str:
         status = "low" if low is not None and value < low else "high" if high is not None and value > high else "ok"
-        limits = _limits_text(low, high, f" {unit}" if unit else "")
-        return f"{label}: {value:.6g} {unit}{f' [{limits}]' if limits else ''} {self._texts[status]}"
+        limits = limits_text(low, high, unit, self.lang)
+        shown = quantity(value, unit, self.lang)
+        return f"{label}: {shown}{f' [{limits}]' if limits else ''} {text(f'reading.{status}', self.lang)}"
 
     @abstractmethod
     def _answer(self, question: Question) -> object:
@@ -284,13 +259,45 @@ class _DialogueOperator(ABC):
     def _show_reading(self, line: str) -> None: ...
 
 
+class TerminalLine:
+    """One terminal's output, shared by what writes to it (the operator's dialogue, the run's progress):
+    a live line (a reading, a series' progress) is rewritten in place with ``\r`` on a tty, and
+    whatever is written next starts on a line of its own, so a reading and the check after it never
+    share a line."""
+
+    def __init__(self, stream: TextIO | None = None) -> None:
+        self.stream = stream if stream is not None else sys.stdout
+        self.tty = self.stream.isatty()
+        self._open = False
+
+    def live(self, line: str, width: int | None = None) -> None:
+        """Show ``line`` as the live line: rewritten in place on a tty, a line of its own otherwise."""
+        if self.tty:
+            shown = line if width is None else line[:width]
+            self.stream.write(f"\r{shown}\x1b[K")
+            self._open = True
+        else:
+            self.stream.write(f"{line}\n")
+        self.stream.flush()
+
+    def write(self, text: str) -> None:
+        """Write ``text``, first ending a live line."""
+        if self._open:
+            self.stream.write("\n")
+            self._open = False
+        self.stream.write(text)
+
+    def flush(self) -> None:
+        self.stream.flush()
+
+
 class TerminalOperator(_DialogueOperator):
     """A person at a terminal. Bad input is refused with the reason and asked again, forever by default.
 
     Answers read from something other than a tty (a pipe, a file) are echoed, so the output reads
     as a dialogue. End of input (Ctrl-D, a closed pipe) raises OperatorAbort, so an unattended run
-    cannot spin on an empty stdin. Live readings rewrite one line with ``\\r`` on a tty and print
-    one line each otherwise.
+    cannot spin on an empty stdin. Live readings rewrite one line with ``\r`` on a tty and print
+    one line each otherwise; ``line`` is the output, which the run's progress display shares.
     """
 
     def __init__(
@@ -302,16 +309,15 @@ class TerminalOperator(_DialogueOperator):
     ) -> None:
         super().__init__(lang, max_attempts)
         self._input = input_stream if input_stream is not None else sys.stdin
-        self._output = output_stream if output_stream is not None else sys.stdout
-        self._live_line = False
+        self.line = TerminalLine(output_stream)
 
     def _answer(self, question: Question) -> str:
         self._write(self._prompt_text(question))
-        self._output.flush()
+        self.line.flush()
         line = self._input.readline()
         if not line:
             self._write("\n")
-            raise OperatorAbort(self._texts["eof"].format(prompt=question.prompt))
+            raise OperatorAbort(text("answer.eof", self.lang, prompt=question.prompt))
         answer = line.rstrip("\r\n")
         if not self._input.isatty():
             self._write(f"{answer}\n")
@@ -321,38 +327,32 @@ class TerminalOperator(_DialogueOperator):
         if question.kind == "text":
             return f"{question.prompt}: "
         if question.kind == "confirm":
-            return f"{question.prompt} {self._texts['confirm_hint']}: "
+            return f"{question.prompt} {text('answer.confirm_hint', self.lang)}: "
         if question.kind == "choice":
-            listed = "".join(f"  {number}) {choice}\n" for number, choice in enumerate(question.choices, 1))
+            listed = "".join(
+                f"  {number}) {choice_label(choice, self.lang)}\n" for number, choice in enumerate(question.choices, 1)
+            )
             return f"{question.prompt}\n{listed}> "
         if question.kind == "angle":
-            limits = _limits_text(question.low, question.high, "°")
-            hint = f"{self._texts['angle_hint']}, {limits}" if limits else self._texts["angle_hint"]
+            limits = limits_text(question.low, question.high, "°", self.lang)
+            angle_hint = text("answer.angle_hint", self.lang)
+            hint = f"{angle_hint}, {limits}" if limits else angle_hint
         else:
-            hint = _limits_text(question.low, question.high, f" {question.unit}" if question.unit else "")
-            hint = hint or question.unit
+            hint = limits_text(question.low, question.high, question.unit, self.lang)
+            hint = hint or term("unit", question.unit, self.lang)
         return f"{question.prompt} [{hint}]: " if hint else f"{question.prompt}: "
 
     def _refuse(self, reason: str) -> None:
-        self._write(f"  ✗ {reason}; {self._texts['try_again']}\n")
+        self._write(f"  ✗ {reason}; {text('answer.try_again', self.lang)}\n")
 
     def _show(self, message: str) -> None:
         self._write(f"{message}\n")
 
     def _show_reading(self, line: str) -> None:
-        if self._output.isatty():
-            self._output.write(f"\r{line}\x1b[K")
-            self._live_line = True
-        else:
-            self._output.write(f"{line}\n")
-        self._output.flush()
+        self.line.live(line)
 
     def _write(self, text: str) -> None:
-        """Write ``text``, first ending a live reading line so the text starts on a line of its own."""
-        if self._live_line:
-            self._output.write("\n")
-            self._live_line = False
-        self._output.write(text)
+        self.line.write(text)
 
 
 Script = Iterable[object] | Callable[[Question], object]
@@ -378,7 +378,7 @@ class ScriptedOperator(_DialogueOperator):
     def _answer(self, question: Question) -> object:
         answer = self._respond(question)
         if answer is _NO_ANSWER:
-            raise OperatorAbort(self._texts["exhausted"].format(prompt=question.prompt))
+            raise OperatorAbort(text("answer.exhausted", self.lang, prompt=question.prompt))
         return answer
 
     def _refuse(self, reason: str) -> None:

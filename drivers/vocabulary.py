@@ -50,14 +50,8 @@ Quantity = Literal["zero", "scale"]
 QUANTITIES: tuple[Quantity, ...] = get_args(Quantity)
 """What a calibration determines of a sensor: its zero offset and its scale factor."""
 
-RESISTORS: dict[str, str] = {
-    "ptna_x_zero": "ПТНА_X (zero)",
-    "ptna_x_scale": "ПТНА_X (scale)",
-    "ptna_y_zero": "ПТНА_Y (zero)",
-    "ptna_y_scale": "ПТНА_Y (scale)",
-    "updus_x": "УПДУС_X",
-    "updus_y": "УПДУС_Y",
-    "ptnd_x": "ПТНД_X",
-    "ptnd_y": "ПТНД_Y",
-}
-"""The trim resistors of stage 1, by the names procedures use, with their converters' names."""
+Resistor = Literal[
+    "ptna_x_zero", "ptna_x_scale", "ptna_y_zero", "ptna_y_scale", "updus_x", "updus_y", "ptnd_x", "ptnd_y"
+]
+RESISTORS: tuple[Resistor, ...] = get_args(Resistor)
+"""The trim resistors of stage 1, by the names procedures use (their words: `drivers.texts`)."""

@@ -4,8 +4,12 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
+from pathlib import Path
 
 from app.errors import NpoError
+from app.storage.connection import database_location, is_server
+from drivers.texts import DEFAULT_LANG
 
 
 def positive_int(text: str) -> int:
@@ -35,9 +39,19 @@ DB_HELP = (
 )
 
 
-def add_db(parser: argparse.ArgumentParser) -> None:
-    """``--db FILE|URL``, the same for every command that reads or writes results."""
-    parser.add_argument("--db", metavar="FILE|URL", help=DB_HELP)
+def add_db(parser: argparse.ArgumentParser, *, writes: bool) -> None:
+    """``--db FILE|URL``: a command that writes may create a SQLite file (and says so); one that only
+    reads refuses one that is not there."""
+    parser.add_argument(
+        "--db",
+        metavar="FILE|URL",
+        help=DB_HELP
+        + (
+            "; a file is created, and said so, when it does not exist"
+            if writes
+            else "; it must exist: this command only reads it"
+        ),
+    )
 
 
 def add_station_id(parser: argparse.ArgumentParser) -> None:
@@ -48,3 +62,30 @@ def add_station_id(parser: argparse.ArgumentParser) -> None:
         help="the station's name, recorded with every run, where the station file has no station_id "
         "(a simulator's): two simulated benches are two stations",
     )
+
+
+LANG_HELP = "ru or en (default: the station's lang, else ru)"
+
+
+def existing_database(cli_value: str | None) -> Path | str:
+    """The database a reading command reads: a file that is not there is refused, so a mistyped path
+    is not answered with the emptiness of a new database."""
+    location = database_location(cli_value)
+    if not is_server(location) and not Path(location).exists():
+        raise NpoError(
+            f"{location}: no such results database (give --db FILE or set NPO_DB; npo demo writes demo-output/npo.sqlite)"
+        )
+    return location
+
+
+def database_to_write(cli_value: str | None) -> Path | str:
+    """The database a writing command writes, a file created by it when missing: the command says so."""
+    location = database_location(cli_value)
+    if not is_server(location) and not Path(location).exists():
+        print(f"npo: creating the results database {location}", file=sys.stderr)
+    return location
+
+
+def run_language(cli_value: str | None, station_lang: str | None = None) -> str:
+    """One default for every command: ``--lang``, else the station's ``lang``, else Russian."""
+    return cli_value or station_lang or DEFAULT_LANG

@@ -41,9 +41,14 @@ def register(commands: argparse._SubParsersAction) -> None:
     eps.set_defaults(handler=_eps_n)
 
     grav = kinds.add_parser("gravity", help="gravity at a latitude and height")
-    grav.add_argument("--lat", type=float, required=True, metavar="DEG")
+    grav.add_argument("--lat", type=float, required=True, metavar="DEG", help="latitude φ0 in degrees")
     grav.add_argument("--height", type=float, default=0.0, metavar="M", help="height in metres (wgs84 only)")
-    grav.add_argument("--model", choices=earth.GRAVITY_MODELS, default="seed")
+    grav.add_argument(
+        "--model",
+        choices=earth.GRAVITY_MODELS,
+        default="seed",
+        help="seed (the method's formula) or wgs84 (normal gravity with the height) (default seed)",
+    )
     grav.add_argument("--json", action="store_true", help="print JSON")
     grav.set_defaults(handler=_gravity)
 

@@ -8,20 +8,20 @@ from __future__ import annotations
 
 import argparse
 
-from app.cli.arguments import add_db
-from app.storage.connection import database_location, shown, upgrade
+from app.cli.arguments import add_db, existing_database
+from app.storage.connection import shown, upgrade
 
 
 def register(commands: argparse._SubParsersAction) -> None:
     db = commands.add_parser("db", help="the results database's schema")
     actions = db.add_subparsers(dest="db_command", metavar="ACTION", required=True)
     upgrading = actions.add_parser("upgrade", help="apply the migrations the database lacks")
-    add_db(upgrading)
+    add_db(upgrading, writes=False)
     upgrading.set_defaults(handler=_upgrade)
 
 
 def _upgrade(args: argparse.Namespace) -> int:
-    location = database_location(args.db)
+    location = existing_database(args.db)
     before, after = upgrade(location)
     if before == after:
         print(f"{shown(location)}: schema version {after}, up to date")

@@ -10,11 +10,11 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
-from app.cli.arguments import add_db
+from app.cli.arguments import add_db, existing_database
 from app.errors import NpoError
-from app.storage.connection import database_location
 from app.storage.history import CalibrationEntry, Period, calibration_history, run_history
 from app.storage.store import RUN_STATUSES, Store
+from drivers.texts import DEFAULT_LANG
 from drivers.vocabulary import QUANTITIES, SENSORS
 
 CALIBRATION_COLUMNS = (
@@ -60,17 +60,21 @@ def _date(text: str) -> dt.date:
 
 
 def _common(parser: argparse.ArgumentParser, *, formats: bool = True) -> None:
-    parser.add_argument("--device", metavar="SN", help="serial number of the device")
-    parser.add_argument("--since", type=_date, metavar="DATE", help="from this day (UTC), inclusive")
-    parser.add_argument("--until", type=_date, metavar="DATE", help="to this day (UTC), inclusive")
+    parser.add_argument("--device", metavar="SN", help="serial number of the device (default: every device)")
+    parser.add_argument(
+        "--since", type=_date, metavar="DATE", help="from this day (UTC), inclusive (default: the first)"
+    )
+    parser.add_argument("--until", type=_date, metavar="DATE", help="to this day (UTC), inclusive (default: the last)")
     if formats:
-        parser.add_argument("--format", choices=("table", "csv", "json"), default="table")
-    add_db(parser)
+        parser.add_argument(
+            "--format", choices=("table", "csv", "json"), default="table", help="table, csv or json (default table)"
+        )
+    add_db(parser, writes=False)
 
 
 def _sensor_filters(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--sensor", choices=SENSORS)
-    parser.add_argument("--quantity", choices=QUANTITIES)
+    parser.add_argument("--sensor", choices=SENSORS, help=f"one of {', '.join(SENSORS)} (default: every sensor)")
+    parser.add_argument("--quantity", choices=QUANTITIES, help="zero (offset) or scale (factor) (default: both)")
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -83,8 +87,8 @@ def register(commands: argparse._SubParsersAction) -> None:
     calibrations.set_defaults(handler=_calibrations)
 
     runs = kinds.add_parser("runs", help="the runs, filtered")
-    runs.add_argument("--procedure", metavar="NAME", help="procedure id, e.g. stage1_calibration")
-    runs.add_argument("--status", choices=RUN_STATUSES)
+    runs.add_argument("--procedure", metavar="NAME", help="procedure id, e.g. stage1_calibration (default: every one)")
+    runs.add_argument("--status", choices=RUN_STATUSES, help=f"one of {', '.join(RUN_STATUSES)} (default: any)")
     runs.add_argument("--station", dest="station_id", metavar="NAME", help="the runs of this station")
     _common(runs)
     runs.set_defaults(handler=_runs)
@@ -92,13 +96,15 @@ def register(commands: argparse._SubParsersAction) -> None:
     plot = kinds.add_parser("plot", help="the calibration results in time, as SVG or PNG")
     _sensor_filters(plot)
     _common(plot, formats=False)
-    plot.add_argument("--out", required=True, metavar="FILE.svg|png")
-    plot.add_argument("--lang", choices=("ru", "en"), default="ru")
+    plot.add_argument("--out", required=True, metavar="FILE.svg|png", help="the plot's file: SVG or PNG by its ending")
+    plot.add_argument(
+        "--lang", choices=("ru", "en"), default=DEFAULT_LANG, help=f"the plot's language (default {DEFAULT_LANG})"
+    )
     plot.set_defaults(handler=_plot)
 
 
 def _open(args: argparse.Namespace) -> Store:
-    return Store(database_location(args.db), create=False)
+    return Store(existing_database(args.db), create=False)
 
 
 def _cell(value: Any) -> str:

@@ -22,8 +22,14 @@ def register(commands: argparse._SubParsersAction) -> None:
     kinds = keys.add_subparsers(dest="keys_kind", metavar="create", required=True)
     create = kinds.add_parser("create", help="a self-signed key and certificate for trials")
     create.add_argument("--out", required=True, metavar="DIR", help="where signing-key.pem and the certificate go")
-    create.add_argument("--name", default="NPO Bench trial signature", help="the certificate's name (the laboratory)")
-    create.add_argument("--days", type=positive_int, default=730, help="how long the certificate is valid (730)")
+    create.add_argument(
+        "--name",
+        default="NPO Bench trial signature",
+        help="the certificate's name, the laboratory's (default: NPO Bench trial signature)",
+    )
+    create.add_argument(
+        "--days", type=positive_int, default=730, help="how many days the certificate is valid (default 730)"
+    )
     create.add_argument(
         "--passphrase-env",
         metavar="VAR",

@@ -6,9 +6,8 @@ import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from app.cli.arguments import add_db
+from app.cli.arguments import add_db, existing_database
 from app.errors import NpoError
-from app.storage.connection import database_location
 from app.storage.store import Store
 
 if TYPE_CHECKING:
@@ -24,7 +23,9 @@ def register(commands: argparse._SubParsersAction) -> None:
         metavar="RUN_ID",
         help="stage runs of one device, or a campaign run standing for its stages",
     )
-    report.add_argument("--format", choices=("html", "pdf", "both"), default="both")
+    report.add_argument(
+        "--format", choices=("html", "pdf", "both"), default="both", help="html, pdf or both (default both)"
+    )
     report.add_argument(
         "--lang", choices=("ru", "en"), action="append", help="language (repeat for both; default: ru and en)"
     )
@@ -53,7 +54,7 @@ def register(commands: argparse._SubParsersAction) -> None:
         help="with --verify: trust this certificate (default: the station's, $NPO_SIGNING_CERT, else the one "
         "recorded at issue)",
     )
-    add_db(report)
+    add_db(report, writes=False)
     report.set_defaults(handler=_report)
 
 
@@ -78,7 +79,7 @@ def _verify(store: Store, args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    with Store(database_location(args.db), create=False) as store:
+    with Store(existing_database(args.db), create=False) as store:
         if args.verify:
             return _verify(store, args)
         if args.certificate:

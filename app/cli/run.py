@@ -10,8 +10,9 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from app.cli.arguments import add_db, add_station_id
+from app.cli.arguments import LANG_HELP, add_db, add_station_id, database_to_write, existing_database, run_language
 from app.cli.progress import TerminalProgress
+from app.cli.tables import print_table, table_lines
 from app.errors import NpoError
 from app.procedures.model import Procedure
 from app.procedures.parameters import ParameterError, override_value
@@ -20,10 +21,11 @@ from app.reports.sections.registry import load_reported
 from app.session import Bench, Session, resumable, trims
 from app.simulator import simulated_operator, simulator_process
 from app.station import load_station, named
-from app.storage.connection import database_location, is_server, shown
+from app.storage.connection import is_server, shown
 from app.storage.journal import JournaledStore, default_journal
 from app.storage.store import Store, count_states
 from drivers.operator import TerminalOperator
+from drivers.texts import limits, number, quantity
 
 
 def _add_bench(parser: argparse.ArgumentParser, required: bool) -> None:
@@ -33,8 +35,10 @@ def _add_bench(parser: argparse.ArgumentParser, required: bool) -> None:
     parser.add_argument(
         "--operator-sim", action="store_true", help="with --sim: a simulated operator answers every prompt"
     )
-    parser.add_argument("--lang", choices=("ru", "en"), help="language of the operator texts")
-    parser.add_argument("--seed", type=int, default=1, help="with --sim: the simulator's seed")
+    parser.add_argument(
+        "--lang", choices=("ru", "en"), help=f"the language of the run: its prompts and its record; {LANG_HELP}"
+    )
+    parser.add_argument("--seed", type=int, default=1, help="with --sim: the simulator's seed (default 1)")
     add_station_id(parser)
     parser.add_argument(
         "--journal",
@@ -46,7 +50,9 @@ def _add_bench(parser: argparse.ArgumentParser, required: bool) -> None:
 
 def register(commands: argparse._SubParsersAction) -> None:
     validate = commands.add_parser("validate", help="check procedure files without running them")
-    validate.add_argument("files", nargs="+", metavar="FILE")
+    validate.add_argument(
+        "files", nargs="+", metavar="FILE", help="a procedure file, or the name of a shipped one (stage1_calibration)"
+    )
     validate.set_defaults(handler=_validate)
 
     run = commands.add_parser("run", help="run a procedure step by step")
@@ -70,27 +76,27 @@ def register(commands: argparse._SubParsersAction) -> None:
         "the written reason is recorded with the run and printed in its protocol",
     )
     run.add_argument("--quiet", action="store_true", help="print only the summary")
-    add_db(run)
+    add_db(run, writes=True)
     run.set_defaults(handler=_run)
 
-    resume = commands.add_parser("resume", help="continue an interrupted run")
-    resume.add_argument("run_id", type=int)
+    resume = commands.add_parser("resume", help="continue an interrupted run from its first unfinished step")
+    resume.add_argument("run_id", type=int, metavar="RUN_ID", help="the interrupted run (npo runs list shows them)")
     _add_bench(resume, required=True)
-    resume.add_argument("--quiet", action="store_true")
-    add_db(resume)
+    resume.add_argument("--quiet", action="store_true", help="print only the summary")
+    add_db(resume, writes=False)
     resume.set_defaults(handler=_resume)
 
     runs = commands.add_parser("runs", help="the runs stored in the database")
     kinds = runs.add_subparsers(dest="runs_kind", metavar="list|show", required=True)
-    listing = kinds.add_parser("list", help="every run")
-    add_db(listing)
-    listing.add_argument("--json", action="store_true")
+    listing = kinds.add_parser("list", help="every run, oldest first")
+    add_db(listing, writes=False)
+    listing.add_argument("--json", action="store_true", help="print JSON instead of a table")
     listing.add_argument("--station", dest="station_id", metavar="NAME", help="only the runs of this station")
     listing.set_defaults(handler=_runs_list)
     show = kinds.add_parser("show", help="one run with its steps and measurements")
-    show.add_argument("run_id", type=int)
-    add_db(show)
-    show.add_argument("--json", action="store_true")
+    show.add_argument("run_id", type=int, metavar="RUN_ID", help="the run (npo runs list shows them)")
+    add_db(show, writes=False)
+    show.add_argument("--json", action="store_true", help="print JSON instead of text")
     show.set_defaults(handler=_runs_show)
 
 
@@ -132,16 +138,22 @@ def bench_for(args: argparse.Namespace, procedure: Procedure) -> Iterator[Bench]
     with contextlib.ExitStack() as stack:
         if args.sim:
             station_file = stack.enter_context(
-                simulator_process(seed=args.seed, trimmed=not trims(procedure), lang=args.lang or "en")
+                simulator_process(seed=args.seed, trimmed=not trims(procedure), lang=run_language(args.lang))
             )
         else:
             station_file = Path(args.station)
         station = named(load_station(station_file), args.station_id)
-        lang = args.lang or station.site.lang
+        lang = run_language(args.lang, station.site.lang)
         operator = simulated_operator(station, lang) if args.operator_sim else TerminalOperator(lang=lang)
         bench = Bench(station, operator, lang)
         stack.callback(bench.close)
         yield bench
+
+
+def progress_of(args: argparse.Namespace, bench: Bench) -> TerminalProgress:
+    """The run's progress on the terminal the operator answers at (one line state for both)."""
+    line = bench.operator.line if isinstance(bench.operator, TerminalOperator) else None
+    return TerminalProgress(quiet=args.quiet, lang=bench.lang, line=line)
 
 
 def _summary(store: Store, run_id: int) -> None:
@@ -163,9 +175,11 @@ def _summary(store: Store, run_id: int) -> None:
         )
 
 
-def results_store(args: argparse.Namespace) -> Store:
-    """The results database; a lab server's through the station's journal (store and forward)."""
-    location = database_location(args.db)
+def results_store(args: argparse.Namespace, *, writes: bool) -> Store:
+    """The results database; a lab server's through the station's journal (store and forward). A file
+    that is not there is created, and said so, by a command that ``writes`` (a run), refused by one
+    that continues what it holds (a resume)."""
+    location = database_to_write(args.db) if writes else existing_database(args.db)
     if not is_server(location):
         return Store(location)
     station = named(load_station(args.station), args.station_id) if args.station else None
@@ -191,9 +205,9 @@ def _exit_status(status: str) -> int:
 def _run(args: argparse.Namespace) -> int:
     procedure = load_reported(procedure_path(args.procedure))
     overrides = _overrides(args.param, procedure)
-    with results_store(args) as store, bench_for(args, procedure) as bench:
+    with results_store(args, writes=True) as store, bench_for(args, procedure) as bench:
         session = Session(
-            store, bench, listener=TerminalProgress(quiet=args.quiet), calibration_override=args.calibration_override
+            store, bench, listener=progress_of(args, bench), calibration_override=args.calibration_override
         )
         run_id = session.start(procedure, args.device, args.operator, overrides)
         print(f"run {run_id} started: {procedure.id} {procedure.version} on device {args.device}")
@@ -203,10 +217,10 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _resume(args: argparse.Namespace) -> int:
-    with results_store(args) as store:
+    with results_store(args, writes=False) as store:
         procedure = resumable(store, args.run_id)
         with bench_for(args, procedure) as bench:
-            session = Session(store, bench, listener=TerminalProgress(quiet=args.quiet))
+            session = Session(store, bench, listener=progress_of(args, bench))
             procedure = session.resume(args.run_id)
             print(f"run {args.run_id} resumed: {procedure.id} {procedure.version}")
             result = session.run(procedure, args.run_id)
@@ -215,7 +229,7 @@ def _resume(args: argparse.Namespace) -> int:
 
 
 def _runs_list(args: argparse.Namespace) -> int:
-    with Store(database_location(args.db)) as store:
+    with Store(existing_database(args.db)) as store:
         runs = store.list_runs(station_id=args.station_id)
     if args.json:
         columns = ("run_id", "procedure", "device", "operator", "status", "started", "finished", "station_id")
@@ -227,28 +241,37 @@ def _runs_list(args: argparse.Namespace) -> int:
             )
         )
         return 0
-    print(f"{'run':>5}  {'procedure':<20} {'device':<12} {'operator':<14} {'station':<12} {'status':<12} started")
-    for r in runs:
-        print(
-            f"{r['run_id']:>5}  {r['procedure']:<20} {r['device']:<12} {r['operator']:<14} "
-            f"{r['station_id'] or '—':<12} {r['status']:<12} {r['started']}"
-        )
+    columns = ("run", "procedure", "device", "operator", "station", "status", "started", "finished")
+    rows = [
+        [
+            str(r["run_id"]),
+            r["procedure"],
+            r["device"],
+            r["operator"],
+            r["station_id"] or "—",
+            r["status"],
+            r["started"],
+            r["finished"] or "—",
+        ]
+        for r in runs
+    ]
+    print_table(columns, rows, right=(0,))
     return 0
 
 
 def _runs_show(args: argparse.Namespace) -> int:
-    with Store(database_location(args.db)) as store:
+    with Store(existing_database(args.db)) as store:
         info = store.show_run(args.run_id)
     if args.json:
         print(json.dumps(info, ensure_ascii=False, indent=1))
         return 0
     print(
         f"run {info['run_id']}: {info['procedure']} {info['procedure_version']} · device {info['device']} · "
-        f"operator {info['operator']} · {info['status']}"
+        f"operator {info['operator']} · {info['status']} · language {info['lang']}"
     )
     print(
         f"  started {info['started']}, finished {info['finished'] or '—'}; site {info['site']} "
-        f"φ0 = {info['latitude_deg']}°, g = {info['g_ms2']:.6f} m/s²"
+        f"φ0 = {number(info['latitude_deg'], 'deg', 'en')}°, g = {number(info['g_ms2'], 'm/s²', 'en')} m/s²"
     )
     if info["calibration_run_id"] is not None or info["calibration_override"] is not None:
         used = (
@@ -256,19 +279,37 @@ def _runs_show(args: argparse.Namespace) -> int:
         )
         override = f"; overridden: {info['calibration_override']}" if info["calibration_override"] else ""
         print(f"  calibration: {used}{override}")
-    for step in info["steps"]:
-        note = step["error"] or step["note"]
-        state = step["state"] + (" (superseded: its group was restarted)" if step["superseded_by"] else "")
-        print(f"  {step['path']:<36} {step['kind']:<11} {state:<8} {note}")
+    steps = [
+        [
+            step["path"],
+            step["kind"],
+            step["state"] + (" (superseded: its group was restarted)" if step["superseded_by"] else ""),
+            step["error"] or step["note"],
+        ]
+        for step in info["steps"]
+    ]
+    if steps:
+        print()
+        for line in table_lines(("step", "kind", "state", "note"), steps):
+            print(f"  {line}")
     for restart in info["restarts"]:
         print(
             f"  restarted {restart['group_path']} at {restart['at']} (interrupted at {restart['interrupted']}; "
             f"{restart['superseded']} attempts superseded)"
         )
-    for m in info["measurements"]:
-        if m["verdict"] is not None:
-            print(
-                f"  {m['step_path']:<36} {m['name']} = {m['value']:.6g} {m['unit']} "
-                f"[{m['low']}, {m['high']}] {m['verdict']}"
-            )
+    checks = [
+        [
+            m["step_path"],
+            m["name"],
+            quantity(m["value"], m["unit"], "en"),
+            limits(m["low"], m["high"], m["unit"], "en"),
+            m["verdict"],
+        ]
+        for m in info["measurements"]
+        if m["verdict"] is not None
+    ]
+    if checks:
+        print()
+        for line in table_lines(("step", "value", "measured", "limits", "verdict"), checks, right=(2,)):
+            print(f"  {line}")
     return 0

@@ -29,10 +29,10 @@ from pathlib import Path
 from types import FrameType
 from typing import TYPE_CHECKING, Any
 
-from app.cli.arguments import add_db, add_station_id
+from app.cli.arguments import LANG_HELP, add_db, add_station_id, database_to_write, run_language
 from app.errors import NpoError
 from app.station import load_station, named
-from app.storage.connection import database_location, shown
+from app.storage.connection import shown
 
 if TYPE_CHECKING:
     import uvicorn
@@ -57,7 +57,7 @@ def register(commands: argparse._SubParsersAction) -> None:
         action="store_true",
         help="on a simulator: a simulated operator answers every question (the browser watches)",
     )
-    add_db(serve)
+    add_db(serve, writes=True)
     add_station_id(serve)
     serve.add_argument(
         "--host", default="127.0.0.1", help="the address to listen on (default 127.0.0.1; any other needs sign-in)"
@@ -69,8 +69,10 @@ def register(commands: argparse._SubParsersAction) -> None:
         metavar="P",
         help=f"the port (default {DEFAULT_PORT}; 0: a free port, printed)",
     )
-    serve.add_argument("--lang", choices=("ru", "en"), help="the console's language (default: the station's)")
-    serve.add_argument("--require-sign-in", action="store_true", help="sign-in also on 127.0.0.1")
+    serve.add_argument(
+        "--lang", choices=("ru", "en"), help=f"the console's language, each page may switch it; {LANG_HELP}"
+    )
+    serve.add_argument("--require-sign-in", action="store_true", help="sign-in also on 127.0.0.1 (default: off there)")
     serve.add_argument("--seed", type=int, default=1, help="with --sim: the simulator's seed (default 1)")
     serve.add_argument(
         "--allowed-host",
@@ -159,7 +161,7 @@ def _serve(args: argparse.Namespace) -> int:
     from app.web.hosts import WILDCARDS, HostPolicy, host_name
     from app.web.security import needs_sign_in
 
-    db = database_location(args.db)
+    db = database_to_write(args.db)
     tls = tls_files(args.certfile, args.keyfile)
     for name in args.allowed_host:
         host_name(name)
@@ -167,7 +169,7 @@ def _serve(args: argparse.Namespace) -> int:
         if args.sim:
             from app.simulator import simulator_process
 
-            station_file = stack.enter_context(simulator_process(seed=args.seed, lang=args.lang or "ru"))
+            station_file = stack.enter_context(simulator_process(seed=args.seed, lang=run_language(args.lang)))
         else:
             station_file = Path(args.station)
         station = named(load_station(station_file), args.station_id)
@@ -175,7 +177,7 @@ def _serve(args: argparse.Namespace) -> int:
         sock = listening_socket(args.host, args.port)
         stack.callback(sock.close)
         host, port = sock.getsockname()[:2]
-        lang = args.lang or station.site.lang
+        lang = run_language(args.lang, station.site.lang)
         console = Console(
             db,
             station,

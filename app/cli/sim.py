@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from app.errors import NpoError
+from drivers.texts import DEFAULT_LANG
 
 DEFAULT_PORT = 5020
 # drivers.sim.bench's link names, repeated for the same reason as the defaults below
@@ -63,7 +64,12 @@ def register(commands: argparse._SubParsersAction) -> None:
         help=f"the Modbus TCP port; the voltmeters take P+1 and P+2 (default {DEFAULT_PORT}; 0: free ports)",
     )
     sim.add_argument("--host", default="127.0.0.1", help="the address to listen on (default 127.0.0.1)")
-    sim.add_argument("--lang", choices=("en", "ru"), default="en", help="the station's language (default en)")
+    sim.add_argument(
+        "--lang",
+        choices=("ru", "en"),
+        default=DEFAULT_LANG,
+        help=f"the lang the station file gives the runs on it (default {DEFAULT_LANG})",
+    )
     sim.add_argument(
         "--voltmeters",
         choices=VOLTMETER_LINKS,

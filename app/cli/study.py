@@ -18,6 +18,7 @@ from app.study.transport_export import as_csv as transports_csv
 from app.study.transport_export import as_json as transports_json
 from app.study.transport_export import as_table as transports_table
 from app.study.transports import DEFAULT_TIME_SCALES, TransportSummary, default_condition, run_transport_study
+from drivers.texts import DEFAULT_LANG
 
 DEFAULT_TRIALS = 64
 """Enough for the spreads to within about 9 % and the default plan in about 20 s on two cores."""
@@ -71,12 +72,19 @@ def register(commands: argparse._SubParsersAction) -> None:
         metavar="S,S",
         help="with --transports: the simulator's time scales (default 1,100)",
     )
-    eps.add_argument("--format", choices=("table", "csv", "json"), default="table")
+    eps.add_argument(
+        "--format", choices=("table", "csv", "json"), default="table", help="table, csv or json (default table)"
+    )
     eps.add_argument("--out", metavar="DIR", help="also write study.csv, systematics.csv and study.json here")
     eps.add_argument(
         "--plots", action="store_true", help="with --out: the plots as SVG and PNG, and the protocol section as HTML"
     )
-    eps.add_argument("--lang", choices=LANGS, default="en", help="language of the plots and section (default en)")
+    eps.add_argument(
+        "--lang",
+        choices=LANGS,
+        default=DEFAULT_LANG,
+        help=f"language of the plots and section (default {DEFAULT_LANG})",
+    )
     eps.add_argument(
         "--jobs",
         type=positive_int,

@@ -40,7 +40,9 @@ def register(commands: argparse._SubParsersAction) -> None:
         psi.add_argument(option, required=True, metavar=metavar, help=f"{text}, degrees")
     psi.add_argument("--nu-eps-n", metavar="N", help="degrees of freedom of εN's uncertainty (default: infinite)")
     psi.add_argument("--u-lat", metavar="UL", help="standard uncertainty of the latitude, degrees (default: none)")
-    psi.add_argument("--method", choices=("gum", "mc"), default="gum", help="linear budget or Monte Carlo")
+    psi.add_argument(
+        "--method", choices=("gum", "mc"), default="gum", help="gum: the linear budget, mc: Monte Carlo (default gum)"
+    )
     psi.add_argument("--trials", metavar="M", help=f"Monte Carlo trials (default {DEFAULT_TRIALS})")
     psi.add_argument("--seed", metavar="S", help="Monte Carlo random seed (default: fresh each run)")
     psi.add_argument("--json", action="store_true", help="print JSON")

@@ -14,7 +14,7 @@ import getpass
 import json
 import sys
 
-from app.cli.arguments import add_db
+from app.cli.arguments import add_db, database_to_write, existing_database
 from app.errors import NpoError
 from app.storage.connection import database_location
 from app.web.accounts import Accounts, check_password
@@ -30,11 +30,11 @@ def register(commands: argparse._SubParsersAction) -> None:
     ):
         command = kinds.add_parser(name, help=text)
         command.add_argument("name", help="the user name (letters, digits, '.', '_', '-')")
-        add_db(command)
+        add_db(command, writes=name == "add")
         command.set_defaults(handler=handler)
     listing = kinds.add_parser("list", help="the accounts")
-    add_db(listing)
-    listing.add_argument("--json", action="store_true")
+    add_db(listing, writes=False)
+    listing.add_argument("--json", action="store_true", help="print JSON instead of a table")
     listing.set_defaults(handler=_list)
 
 
@@ -55,7 +55,7 @@ def read_password(name: str) -> str:
 
 
 def _add(args: argparse.Namespace) -> int:
-    with Accounts(database_location(args.db)) as accounts:
+    with Accounts(database_to_write(args.db)) as accounts:
         if accounts.exists(args.name):
             raise NpoError(f"there is already a user {args.name!r}")
         accounts.add_user(args.name, read_password(args.name))
@@ -64,7 +64,7 @@ def _add(args: argparse.Namespace) -> int:
 
 
 def _passwd(args: argparse.Namespace) -> int:
-    with Accounts(database_location(args.db)) as accounts:
+    with Accounts(existing_database(args.db)) as accounts:
         if not accounts.exists(args.name):
             raise NpoError(f"there is no user {args.name!r}")
         accounts.set_password(args.name, read_password(args.name))
@@ -73,14 +73,14 @@ def _passwd(args: argparse.Namespace) -> int:
 
 
 def _remove(args: argparse.Namespace) -> int:
-    with Accounts(database_location(args.db)) as accounts:
+    with Accounts(existing_database(args.db)) as accounts:
         accounts.remove_user(args.name)
     print(f"user {args.name} removed")
     return 0
 
 
 def _list(args: argparse.Namespace) -> int:
-    with Accounts(database_location(args.db)) as accounts:
+    with Accounts(existing_database(args.db)) as accounts:
         users = accounts.users()
     if args.json:
         print(json.dumps(users, ensure_ascii=False, indent=1))

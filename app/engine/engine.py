@@ -31,6 +31,7 @@ from app.storage.store import StepRecord, Store, count_states, now_iso
 from drivers.errors import DriverError
 from drivers.operator import OperatorAbort
 from drivers.protocols import Instrument, Operator, SafeState
+from drivers.texts import term, text
 
 
 class NotReestablished(NpoError):
@@ -106,7 +107,7 @@ class Engine:
                 self._run_occurrence(index, occurrence)
         except RunAborted as reason:
             status = "aborted"
-            self.store.log(self.run_id, "abort", str(reason) or "aborted by the operator")
+            self.store.log(self.run_id, "abort", str(reason) or self._text("engine.abort_note"))
         except Stopped as stop:
             status, stopped = "interrupted", stop
         except NotReestablished as failure:
@@ -236,31 +237,32 @@ class Engine:
                 if self._after_interruption(index, occurrence, record.note) == "skip":
                     return
                 continue
+            path = occurrence.path
             if record.state == "error":
-                choice = self._decide(
-                    occurrence, "on_error", f"{occurrence.path}: {record.error}", ("retry", "skip", "abort")
-                )
+                prompt = self._text("engine.on_error", step=self._title(occurrence), error=record.error)
+                choice = self._decide(occurrence, "on_error", prompt, ("retry", "skip", "abort"))
                 if choice == "retry":
-                    self.store.log(self.run_id, "retry", f"{occurrence.path}: retried after: {record.error}", step_id)
+                    self.store.log(
+                        self.run_id, "retry", self._text("engine.retried", path=path, why=record.error), step_id
+                    )
                     continue
                 if choice == "skip":
                     self._skip(index, occurrence, record.error)
                     return
-                raise RunAborted(f"{occurrence.path}: aborted after an error: {record.error}")
+                raise RunAborted(self._text("engine.aborted_error", path=path, error=record.error))
             if record.state == "failed":
                 policy = step.spec.get("on_fail", "ask")
                 if policy == "abort":
-                    raise RunAborted(f"{occurrence.path}: the check failed and the procedure says to stop")
+                    raise RunAborted(self._text("engine.aborted_check", path=path))
                 if policy == "ask":
-                    why = record.error or record.note or "the step failed"
-                    choice = self._decide(
-                        occurrence, "on_fail", f"{occurrence.path}: {why}", ("continue", "retry", "abort")
-                    )
+                    why = record.error or record.note or self._text("engine.step_failed")
+                    prompt = self._text("engine.on_fail", step=self._title(occurrence), why=why)
+                    choice = self._decide(occurrence, "on_fail", prompt, ("next", "retry", "abort"))
                     if choice == "retry":
-                        self.store.log(self.run_id, "retry", f"{occurrence.path}: retried after: {why}", step_id)
+                        self.store.log(self.run_id, "retry", self._text("engine.retried", path=path, why=why), step_id)
                         continue
                     if choice == "abort":
-                        raise RunAborted(f"{occurrence.path}: aborted after a failure: {why}")
+                        raise RunAborted(self._text("engine.aborted_fail", path=path, why=why))
             return
 
     def _record(self, occurrence: Occurrence, started: str, record: StepRecord) -> int:
@@ -277,16 +279,17 @@ class Engine:
         try:
             return run(occurrence, self.ctx)
         except Interrupted as interruption:
-            note = "paused by the operator" if interruption.reason == "pause" else "aborted by the operator"
+            note = self._text("engine.pause_note" if interruption.reason == "pause" else "engine.abort_note")
             return Outcome(StepRecord("aborted", note=note))
         except KeyboardInterrupt:
-            return Outcome(StepRecord("aborted", note="interrupted at the terminal (Ctrl-C)"))
+            return Outcome(StepRecord("aborted", note=self._text("engine.ctrl_c")))
         except Stopped as stop:
             if KINDS[occurrence.step.kind].includes:
                 raise  # the included run recorded its own step as interrupted
             return Outcome(StepRecord("aborted", note=f"interrupted: {stop}"), stopped=stop)
         except OperatorAbort as gone:
-            return Outcome(StepRecord("aborted", note=f"the operator gave no answer: {gone}"), operator_gone=True)
+            note = self._text("engine.no_answer", detail=gone)
+            return Outcome(StepRecord("aborted", note=note), operator_gone=True)
         except DriverError as error:
             events = [(e.direction, e.slope, e.angle_deg) for e in getattr(error, "events", ()) or ()]
             return Outcome(StepRecord("error", error=str(error), events=events))
@@ -296,26 +299,39 @@ class Engine:
     def _checkpoint_between_steps(self, index: int, occurrence: Occurrence) -> str | None:
         request = self.controls.take()
         if request == "abort":
-            raise RunAborted("aborted by the operator")
+            raise RunAborted(self._text("engine.abort_note"))
         if request == "pause":
-            return self._after_interruption(index, occurrence, "paused by the operator")
+            return self._after_interruption(index, occurrence, self._text("engine.pause_note"))
         return None
 
     def _after_interruption(self, index: int, occurrence: Occurrence, note: str) -> str:
-        """Teardown, then the operator's word: continue (the step again), skip it, or abort."""
-        self.store.log(self.run_id, "pause", f"{occurrence.path}: {note}")
+        """Teardown, then the operator's word: repeat the step, skip it (with a reason), or abort."""
+        path = occurrence.path
+        self.store.log(self.run_id, "pause", self._text("engine.paused_log", path=path, note=note))
         self.teardown()
-        choice = self._decide(occurrence, "paused", f"{occurrence.path}: {note}", ("continue", "skip", "abort"))
+        prompt = self._text("engine.paused", step=self._title(occurrence), note=note)
+        choice = self._decide(occurrence, "paused", prompt, ("retry", "skip", "abort"))
         if choice == "abort":
-            raise RunAborted(f"{occurrence.path}: {note}, then aborted")
-        self.store.log(self.run_id, "resume", f"{occurrence.path}: the operator chose {choice}")
+            raise RunAborted(self._text("engine.aborted_after", path=path, note=note))
+        chosen = term("choice", choice, self.lang)
+        self.store.log(self.run_id, "resume", self._text("engine.chose", path=path, choice=chosen))
         self.reestablish_pending = True  # the teardown undid what the next steps rely on (SA1 at «a»)
         if choice == "skip":
             self._skip(index, occurrence, note)
         return choice
 
+    def _text(self, key: str, **values: object) -> str:
+        """A text of the catalogue in the run's language: what the engine asks and what it writes
+        into the record is in the language of the run, as the operator's own notes are."""
+        return text(key, self.lang, **values)
+
+    def _title(self, occurrence: Occurrence) -> str:
+        """How the operator is told which step: its title, else its path."""
+        step = occurrence.step
+        return step.title.get(self.lang) if step.title else occurrence.path
+
     def _skip(self, index: int, occurrence: Occurrence, why: str) -> None:
-        reason = self._decide(occurrence, "skip_reason", f"{occurrence.path}: the reason for skipping this step")
+        reason = self._decide(occurrence, "skip_reason", self._text("engine.skip_reason", step=self._title(occurrence)))
         note = reason or why
         self._record(
             occurrence, now_iso(), StepRecord("skipped", note=note, log=[("skip", f"{occurrence.path}: {note}")])

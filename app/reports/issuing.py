@@ -47,7 +47,7 @@ class Issued:
     lang: str
     format: str
     designation: str
-    """НПО-2026-0001, or НПО-2026-0001 rev. 1."""
+    """NPO-2026-0001, or NPO-2026-0001 rev. 1."""
     issued: str
     issued_by: str
     new: bool

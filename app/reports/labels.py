@@ -1,16 +1,20 @@
 """Every word a protocol prints, in Russian and English: the templates hold no language of their own.
 
-Both languages have the same keys (checked at import), so a label missing in one language is a
-failure at start-up, not a hole in a signed document.
+The words a protocol shares with the console and the terminal (sensors, quantities, units,
+instruments, states, the log's kinds) are the catalogue's (`drivers.texts`); the labels here are the
+protocol's own. Both languages have the same keys (checked at import), so a label missing in one
+language is a failure at start-up, not a hole in a signed document.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 
-from app.reports import metrology_labels
+from markupsafe import Markup
 
-LANGS = ("ru", "en")
+from app.reports import metrology_labels
+from drivers import texts
+from drivers.texts import LANGS
 
 _LABELS: dict[str, dict[str, str]] = {
     "ru": {
@@ -73,6 +77,9 @@ _LABELS: dict[str, dict[str, str]] = {
         "drift_exceeded": "превышен допустимый уход",
         "no_previous": "более ранних калибровок этого прибора в базе нет",
         "trend_title": "Калибровки этого прибора",
+        "trend_after": "после подстройки, ± U (k = 2)",
+        "trend_before": "до подстройки",
+        "trend_exceeded": "уход больше допустимого",
         "series": "Серия",
         "speed": "Скор.",
         "delay": "Запазд.",
@@ -81,7 +88,6 @@ _LABELS: dict[str, dict[str, str]] = {
         "eps_n": "εN",
         "pair_std": "СКО по парам",
         "pairs": "Пар",
-        "pair_number": "Номер пары отсчётов",
         "sampling_triggered": (
             "Отсчёты ДУС для гармонического МНК взяты вольтметром по импульсам платформы при каждом угле, "
             "кратном шагу {step}° (по углу), и сопоставлены углам по порядку, без часов ЭВМ"
@@ -101,6 +107,7 @@ _LABELS: dict[str, dict[str, str]] = {
             "проверка: их разность сравнивается с совместной неопределённостью "
             "√(u₁² + u₂²); |Δ| / u не более 2 — оценки согласуются"
         ),
+        "series_number": "Номер серии",
         "azimuth": "Ψ",
         "reference": "Ψ гирокомпаса",
         "reference_line": "Опорный азимут оси X по гирокомпасу 1Г17",
@@ -108,7 +115,7 @@ _LABELS: dict[str, dict[str, str]] = {
         "verticality": "Отклонение оси от вертикали",
         "error": "Погрешность",
         "error_short": "Δ",
-        "expanded_u": "U (k = t_p(ν_eff), p = 95,45 %)",
+        "expanded_u": "U (k = t<sub>p</sub>(ν<sub>эфф</sub>), p = 95,45 %)",
         "conditions": "По условиям опыта",
         "mean_error": "Средняя погрешность",
         "std_repeats": "СКО по повторениям",
@@ -126,7 +133,11 @@ _LABELS: dict[str, dict[str, str]] = {
         "tolerance": "Допуск",
         "passed_of": "В допуске",
         "summary_verdict": "Итоговое заключение по этапу",
-        "plot_pairs": "Значения εN по парам отсчётов относительно среднего серии",
+        "plot_series": "Погрешность азимута каждой серии относительно гирокомпаса, ± U (k = 2)",
+        "plot_series_axis": "ΔΨ = Ψ − Ψ гирокомпаса, ′",
+        "plot_reference": "азимут по гирокомпасу",
+        "plot_tolerance": "допуск",
+        "plot_conditions": "скорость, запаздывание, шум",
         "plot_errors": "Погрешности углов в зависимости от Ψ для каждой пары Θ, Φ",
         "plot_histogram": "Распределение погрешностей",
         "uncertainty": "Неопределённость измерений",
@@ -135,8 +146,8 @@ _LABELS: dict[str, dict[str, str]] = {
             "по типу A получены из разброса наблюдений (серии εN, повторения, отсчёты вольтметров), по типу B — "
             "из паспортных пределов: нониусы стенда КПА-5 (равномерное распределение), заявленная точность "
             "гирокомпаса из файла стенда (равномерное или нормальное распределение — как её указывает свидетельство), "
-            "погрешность вольтметров. Расширенная неопределённость U = k·u_c, где k = t_p(ν_eff) — коэффициент "
-            "Стьюдента для вероятности охвата p = 95,45 % при эффективном числе степеней свободы ν_eff по формуле "
+            "погрешность вольтметров. Расширенная неопределённость U = k·u<sub>c</sub>, где k = t<sub>p</sub>(ν<sub>эфф</sub>) — коэффициент "
+            "Стьюдента для вероятности охвата p = 95,45 % при эффективном числе степеней свободы ν<sub>эфф</sub> по формуле "
             "Уэлча–Саттеруэйта (GUM G.3, G.4), а не постоянное 2: так, при двух парах εN ν = 1 и k ≈ 14. "
             "Калибровки этапа 1 приведены с k = 2. "
             "Ниже — бюджеты для наибольшей U каждой величины; U в таблицах результатов получены по той же модели."
@@ -153,8 +164,8 @@ _LABELS: dict[str, dict[str, str]] = {
         "u_contribution": "|cᵢ|·u(xᵢ)",
         "dof": "ν",
         "share": "Вклад, %",
-        "combined_u": "Суммарная стандартная неопределённость u_c",
-        "dof_eff": "Эффективное число степеней свободы ν_eff",
+        "combined_u": "Суммарная стандартная неопределённость u<sub>c</sub>",
+        "dof_eff": "Эффективное число степеней свободы ν<sub>эфф</sub>",
         "coverage": "Коэффициент охвата k",
         "expanded": "Расширенная неопределённость U",
         "infinite": "∞",
@@ -166,7 +177,7 @@ _LABELS: dict[str, dict[str, str]] = {
         "reason": "Причина, примечание",
         "followed": "Далее",
         "retried": "повторён",
-        "operator_notes": "Замечания оператора",
+        "operator_notes": "Примечания к пройденным шагам",
         "restarts": "Группы шагов, выполненные заново после прерывания",
         "restart_group": "Группа",
         "restart_interrupted": "Прервана на шаге",
@@ -205,6 +216,9 @@ _LABELS: dict[str, dict[str, str]] = {
         "converted_psi": "Ψ = 360° − εN (ε отсчитывается от оси X к оси Y)",
         "budget_note_gyro_missing": "точность гирокомпаса в файле стенда не указана; её составляющая принята равной нулю",
         "voltmeter_spec": "Погрешность вольтметров принята по характеристике",
+        "voltmeter_model": "34401A, предел 10 В, на 1 год",
+        "of_reading": "от показания",
+        "of_range": "от предела",
         # the issue: a revision (ISO/IEC 17025 §7.8.8) and the electronic signature (app.reports.issuing)
         "revision_short": "ред.",
         "amended": "Изменённый протокол: редакция",
@@ -225,7 +239,7 @@ _LABELS: dict[str, dict[str, str]] = {
         "protocol_no": "Test report No.",
         "page": "page",
         "of": "of",
-        "subject": "Tests of the maquette of the ground orientation device",
+        "subject": "Tests of the engineering model of the ground orientation device",
         "general": "General information",
         "laboratory": "Laboratory, place of testing",
         "latitude": "Latitude φ0",
@@ -259,7 +273,7 @@ _LABELS: dict[str, dict[str, str]] = {
         "overdue": "OVERDUE",
         "not_stated": "not stated",
         "results": "Test results",
-        "stage1": "Calibration of the accelerometers and the ДУС",
+        "stage1": "Calibration of the accelerometers and the rate sensor (ДУС)",
         "stage2": "Rotation series and the angle εN",
         "stage3": "Euler–Krylov angles on the KPA-5 stand",
         "other_stage": "Results of the checks",
@@ -280,6 +294,9 @@ _LABELS: dict[str, dict[str, str]] = {
         "drift_exceeded": "drift limit exceeded",
         "no_previous": "the database holds no earlier calibration of this device",
         "trend_title": "Calibrations of this device",
+        "trend_after": "as left (after trimming), ± U (k = 2)",
+        "trend_before": "as found (before trimming)",
+        "trend_exceeded": "drift beyond its limit",
         "series": "Series",
         "speed": "Speed",
         "delay": "Delay",
@@ -288,14 +305,13 @@ _LABELS: dict[str, dict[str, str]] = {
         "eps_n": "εN",
         "pair_std": "Std over pairs",
         "pairs": "Pairs",
-        "pair_number": "Pair number",
         "sampling_triggered": (
-            "The ДУС readings of the harmonic fit were taken by the voltmeter at the platform's trigger pulses, "
+            "The rate sensor (ДУС) readings of the harmonic fit were taken by the voltmeter at the platform's trigger pulses, "
             "at every angle that is a multiple of {step}° (angle-triggered), and paired with the angles by their "
             "order, without the PC's clock"
         ),
-        "sampling_clock": "The ДУС readings of the harmonic fit were paired with the platform angle by the PC's clock",
-        "sampling_none": "εN from the comparator's trips; the ДУС signal was not read by a voltmeter",
+        "sampling_clock": "The rate sensor (ДУС) readings of the harmonic fit were paired with the platform angle by the PC's clock",
+        "sampling_none": "εN from the comparator's trips; the rate sensor (ДУС) signal was not read by a voltmeter",
         "estimates": "εN by both estimators",
         "estimate_reported": "Reported",
         "estimate_comparator": "comparator",
@@ -309,14 +325,15 @@ _LABELS: dict[str, dict[str, str]] = {
             "independent check: their difference is set against their combined uncertainty √(u₁² + u₂²); "
             "|Δ| / u up to 2, the two agree"
         ),
+        "series_number": "Series number",
         "azimuth": "Ψ",
         "reference": "Gyrocompass Ψ",
-        "reference_line": "Reference azimuth of the X axis from the 1Г17 gyrocompass",
+        "reference_line": "Reference azimuth of the X axis from the gyrocompass (1Г17)",
         "mirror_reading": "mirror reading",
         "verticality": "Deviation of the axis from the vertical",
         "error": "Error",
         "error_short": "Δ",
-        "expanded_u": "U (k = t_p(ν_eff), p = 95.45 %)",
+        "expanded_u": "U (k = t<sub>p</sub>(ν<sub>eff</sub>), p = 95.45 %)",
         "conditions": "Per test condition",
         "mean_error": "Mean error",
         "std_repeats": "Std over repeats",
@@ -334,7 +351,11 @@ _LABELS: dict[str, dict[str, str]] = {
         "tolerance": "Tolerance",
         "passed_of": "Within tolerance",
         "summary_verdict": "Summary verdict of the stage",
-        "plot_pairs": "εN of each pair of readings, relative to the series mean",
+        "plot_series": "Azimuth error of each series against the gyrocompass, ± U (k = 2)",
+        "plot_series_axis": "ΔΨ = Ψ − gyrocompass Ψ, ′",
+        "plot_reference": "gyrocompass azimuth",
+        "plot_tolerance": "tolerance",
+        "plot_conditions": "speed, delay, noise",
         "plot_errors": "Angle errors against Ψ for each Θ, Φ pair",
         "plot_histogram": "Distribution of the errors",
         "uncertainty": "Measurement uncertainty",
@@ -343,8 +364,8 @@ _LABELS: dict[str, dict[str, str]] = {
             "from the dispersion of observations (the εN series, the repeats, the voltmeter readings), type B "
             "from stated limits: the KPA-5 stand verniers (rectangular), the gyrocompass accuracy stated in the "
             "station file (rectangular or normal, as its certificate states it), the voltmeters' accuracy. The "
-            "expanded uncertainty is U = k·u_c with k = t_p(ν_eff), Student's factor for a coverage probability "
-            "p = 95.45 % at the effective degrees of freedom ν_eff of the Welch–Satterthwaite formula (GUM G.3, "
+            "expanded uncertainty is U = k·u<sub>c</sub> with k = t<sub>p</sub>(ν<sub>eff</sub>), Student's factor for a coverage probability "
+            "p = 95.45 % at the effective degrees of freedom ν<sub>eff</sub> of the Welch–Satterthwaite formula (GUM G.3, "
             "G.4), not a fixed 2: with two εN pairs ν = 1 and k is about 14. The stage-1 calibrations are given "
             "with k = 2. The budgets below are those of the largest U of each quantity; "
             "the U in the results tables follow the same model."
@@ -361,8 +382,8 @@ _LABELS: dict[str, dict[str, str]] = {
         "u_contribution": "|cᵢ|·u(xᵢ)",
         "dof": "ν",
         "share": "Share, %",
-        "combined_u": "Combined standard uncertainty u_c",
-        "dof_eff": "Effective degrees of freedom ν_eff",
+        "combined_u": "Combined standard uncertainty u<sub>c</sub>",
+        "dof_eff": "Effective degrees of freedom ν<sub>eff</sub>",
         "coverage": "Coverage factor k",
         "expanded": "Expanded uncertainty U",
         "infinite": "∞",
@@ -374,7 +395,7 @@ _LABELS: dict[str, dict[str, str]] = {
         "reason": "Reason, note",
         "followed": "Then",
         "retried": "retried",
-        "operator_notes": "Operator's notes",
+        "operator_notes": "Notes on steps that passed",
         "restarts": "Groups of steps run again after an interruption",
         "restart_group": "Group",
         "restart_interrupted": "Interrupted at",
@@ -413,6 +434,9 @@ _LABELS: dict[str, dict[str, str]] = {
         "converted_psi": "Ψ = 360° − εN (ε counted from the X axis toward Y)",
         "budget_note_gyro_missing": "the station file states no gyrocompass accuracy; its contribution is taken as zero",
         "voltmeter_spec": "The voltmeters' accuracy is taken as that of",
+        "voltmeter_model": "34401A, 10 V range, 1 year",
+        "of_reading": "of reading",
+        "of_range": "of range",
         # the issue: a revision (ISO/IEC 17025 §7.8.8) and the electronic signature (app.reports.issuing)
         "revision_short": "rev.",
         "amended": "Amended report: revision",
@@ -431,122 +455,6 @@ _LABELS: dict[str, dict[str, str]] = {
 }
 
 _TERMS: dict[str, dict[str, dict[str, str]]] = {
-    "sensor": {
-        "ru": {
-            "accel_x": "Акселерометр X",
-            "accel_y": "Акселерометр Y",
-            "dus_x": "ДУС, канал X",
-            "dus_y": "ДУС, канал Y",
-        },
-        "en": {
-            "accel_x": "Accelerometer X",
-            "accel_y": "Accelerometer Y",
-            "dus_x": "ДУС channel X",
-            "dus_y": "ДУС channel Y",
-        },
-    },
-    "quantity": {
-        "ru": {"zero": "Смещение нуля", "scale": "Масштабный коэффициент"},
-        "en": {"zero": "Zero offset", "scale": "Scale factor"},
-    },
-    "unit": {
-        "ru": {
-            "deg": "°",
-            "V": "В",
-            "V/(m/s²)": "В/(м/с²)",
-            "(°/h)/V": "(°/ч)/В",
-            "deg/s": "°/с",
-            "s": "с",
-            "m": "м",
-            "m/s²": "м/с²",
-            "arcmin": "′",
-            "": "",
-        },
-        "en": {
-            "deg": "°",
-            "V": "V",
-            "V/(m/s²)": "V/(m/s²)",
-            "(°/h)/V": "(°/h)/V",
-            "deg/s": "°/s",
-            "s": "s",
-            "m": "m",
-            "m/s²": "m/s²",
-            "arcmin": "′",
-            "": "",
-        },
-    },
-    "instrument": {
-        "ru": {
-            "voltmeter_x": "Цифровой вольтметр ЦВX",
-            "voltmeter_y": "Цифровой вольтметр ЦВY",
-            "sa1": "Переключатель SA1",
-            "platform": "Привод платформы",
-            "gyrocompass": "Гирокомпас 1Г17",
-            "stand": "Стенд КПА-5",
-            "quadrant": "Оптический квадрант",
-            "dividing_head": "Оптическая делительная головка",
-            "dus_conditions": "Задатчик условий ДУС",
-            "trims": "Подстроечные резисторы",
-        },
-        "en": {
-            "voltmeter_x": "Digital voltmeter ЦВX",
-            "voltmeter_y": "Digital voltmeter ЦВY",
-            "sa1": "Switch SA1",
-            "platform": "Platform drive",
-            "gyrocompass": "1Г17 gyrocompass",
-            "stand": "KPA-5 stand",
-            "quadrant": "Optical quadrant",
-            "dividing_head": "Optical dividing head",
-            "dus_conditions": "ДУС conditions",
-            "trims": "Trim resistors",
-        },
-    },
-    "status": {
-        "ru": {
-            "running": "выполняется",
-            "interrupted": "прерван",
-            "passed": "успешно",
-            "failed": "с отказами",
-            "aborted": "остановлен",
-            "skipped": "пропущен",
-            "error": "ошибка",
-            "pending": "ожидает",
-        },
-        "en": {
-            "running": "running",
-            "interrupted": "interrupted",
-            "passed": "passed",
-            "failed": "failed",
-            "aborted": "aborted",
-            "skipped": "skipped",
-            "error": "error",
-            "pending": "pending",
-        },
-    },
-    "log": {
-        "ru": {
-            "warning": "предупреждение",
-            "note": "примечание",
-            "retry": "повтор",
-            "skip": "пропуск",
-            "pause": "пауза",
-            "interrupt": "прерывание",
-            "resume": "продолжение",
-            "abort": "остановка",
-            "error": "ошибка",
-        },
-        "en": {
-            "warning": "warning",
-            "note": "note",
-            "retry": "retry",
-            "skip": "skip",
-            "pause": "pause",
-            "interrupt": "interruption",
-            "resume": "resume",
-            "abort": "abort",
-            "error": "error",
-        },
-    },
     "contribution": {
         "ru": {
             "repeatability": "Повторяемость (разброс повторений)",
@@ -566,11 +474,11 @@ _TERMS: dict[str, dict[str, dict[str, str]]] = {
             "stand_vernier_theta": "Stand vernier, Θ",
             "stand_vernier_phi": "Stand vernier, Φ",
             "series_dispersion": "Dispersion of εN in the series",
-            "gyrocompass": "1Г17 gyrocompass",
-            "voltmeter_x": "Voltmeter ЦВX accuracy",
-            "voltmeter_y": "Voltmeter ЦВY accuracy",
-            "readings_x": "Dispersion of the ЦВX readings",
-            "readings_y": "Dispersion of the ЦВY readings",
+            "gyrocompass": "Gyrocompass (1Г17)",
+            "voltmeter_x": "Accuracy of voltmeter X (ЦВX)",
+            "voltmeter_y": "Accuracy of voltmeter Y (ЦВY)",
+            "readings_x": "Dispersion of the readings of voltmeter X (ЦВX)",
+            "readings_y": "Dispersion of the readings of voltmeter Y (ЦВY)",
         },
     },
     "distribution": {
@@ -613,6 +521,10 @@ def _check_same_keys() -> None:
 _check_same_keys()
 
 
+MARKUP = frozenset({"uncertainty_intro", "combined_u", "dof_eff", "expanded_u"})
+"""The labels that carry markup (a subscript): given to the templates as such, not escaped."""
+
+
 class Labels(Mapping[str, str]):
     """The labels of one language; ``term(kind, key)`` for the words of a closed vocabulary, the key
     itself standing in for one the vocabulary lacks (a custom procedure's unit, say)."""
@@ -624,11 +536,12 @@ class Labels(Mapping[str, str]):
         self._labels = _LABELS[lang]
 
     def __getitem__(self, key: str) -> str:
-        return self._labels[key]
+        label = self._labels[key]
+        return Markup(label) if key in MARKUP else label
 
     def __getattr__(self, key: str) -> str:
         try:
-            return self._labels[key]
+            return self[key]
         except KeyError:
             raise AttributeError(key) from None
 
@@ -639,6 +552,10 @@ class Labels(Mapping[str, str]):
         return len(self._labels)
 
     def term(self, kind: str, key: str | None) -> str:
+        """The protocol's own closed vocabularies here (contributions, distributions, measurands), the
+        words it shares with the console and the terminal from the catalogue (`drivers.texts`)."""
         if key is None:
             return self._labels["none"]
-        return _TERMS[kind][self.lang].get(key, key)
+        if kind in _TERMS:
+            return _TERMS[kind][self.lang].get(key, key)
+        return texts.term(kind, key, self.lang)

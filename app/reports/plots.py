@@ -13,12 +13,21 @@ import math
 from collections.abc import Sequence
 
 from matplotlib.axes import Axes
+from matplotlib.dates import AutoDateLocator, ConciseDateFormatter
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 from matplotlib.ticker import FuncFormatter
 
 from app.figures import WIDTH_IN, style, to_svg
 from app.reports.labels import Labels
 from app.storage.history import CalibrationEntry
+
+DATE_FORMATS = {
+    "formats": ["%Y", "%Y-%m", "%m-%d", "%H:%M", "%H:%M", "%S.%f"],
+    "zero_formats": ["", "%Y", "%Y-%m", "%m-%d", "%H:%M", "%H:%M"],
+    "offset_formats": ["", "%Y", "%Y-%m", "%Y-%m-%d", "%Y-%m-%d", "%Y-%m-%d %H:%M"],
+}
+"""Date ticks in numbers (ISO 8601 order), the same in both languages: no month names of one locale."""
 
 
 def decimal_comma(axes: Axes, labels: Labels, *, x: bool = True) -> None:
@@ -48,7 +57,7 @@ def trend_figure(entries: Sequence[CalibrationEntry], labels: Labels) -> Figure 
     columns = 2 if len(keys) > 1 else 1
     rows = math.ceil(len(keys) / columns)
     with style():
-        figure = Figure(figsize=(WIDTH_IN, 1.7 * rows + 0.4), layout="constrained")
+        figure = Figure(figsize=(WIDTH_IN, 1.7 * rows + 0.7), layout="constrained")
         grid = figure.subplots(rows, columns, squeeze=False)
         for index, key in enumerate(keys):
             axes = grid[index // columns][index % columns]
@@ -87,13 +96,46 @@ def trend_figure(entries: Sequence[CalibrationEntry], labels: Labels) -> Figure 
             sensor, quantity = key
             unit = labels.term("unit", panels_of[key][0].unit)
             axes.set_title(f"{labels.term('sensor', sensor)}: {labels.term('quantity', quantity).lower()}, {unit}")
-            axes.tick_params(axis="x", labelrotation=20)
+            moments = [dt.datetime.fromisoformat(e.date) for e in panels_of[key]]
+            pad = max((max(moments) - min(moments)) * 0.08, dt.timedelta(days=1))
+            axes.set_xlim(min(moments) - pad, max(moments) + pad)  # one day's calibrations: the days around it
+            locator = AutoDateLocator(minticks=3, maxticks=6)
+            axes.xaxis.set_major_locator(locator)
+            axes.xaxis.set_major_formatter(ConciseDateFormatter(locator, **DATE_FORMATS))
             decimal_comma(axes, labels, x=False)
             if len(devices) > 1 and index == 0:
-                axes.legend(frameon=False)
+                axes.legend(frameon=False, title=labels.device_serial)
         for index in range(len(keys), rows * columns):
             grid[index // columns][index % columns].set_visible(False)
+        figure.legend(handles=_marker_key(labels), loc="outside lower center", ncols=3, frameon=False)
     return figure
+
+
+def _marker_key(labels: Labels) -> list[Line2D]:
+    """What the markers mean: the value as left with its U, as found, and a drift beyond its limit."""
+    return [
+        Line2D([], [], color="#555", marker="o", markersize=3, linewidth=0.8, label=labels.trend_after),
+        Line2D(
+            [],
+            [],
+            color="#555",
+            marker="o",
+            markersize=3,
+            markerfacecolor="none",
+            linestyle="none",
+            label=labels.trend_before,
+        ),
+        Line2D(
+            [],
+            [],
+            color="#c00000",
+            marker="o",
+            markersize=7,
+            markerfacecolor="none",
+            linestyle="none",
+            label=labels.trend_exceeded,
+        ),
+    ]
 
 
 def trend_plot(entries: Sequence[CalibrationEntry], labels: Labels) -> str | None:

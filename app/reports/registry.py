@@ -1,8 +1,12 @@
 """Protocol numbers and the record of issue, in the results database (migrations 002 and 004).
 
 A protocol's number belongs to its set of stage runs: the first issue allocates the next number of
-the year (НПО-2026-0001, …) and stores the date of issue; every later rendering of the same runs gets
-the same number. In each language the protocol has revisions (ISO/IEC 17025 §7.8.8): revision 0 is
+the year (NPO-2026-0001, …) and stores the date of issue; every later rendering of the same runs gets
+the same number. The number is one identifier in both languages, in the files' names and on the
+page, in Latin letters (it travels in file names, URLs and e-mail). A database kept by an earlier
+version holds numbers in Cyrillic (НПО-2026-0001): they are never rewritten (the record of issue is
+append-only), print as they were issued and are found by either spelling; the counter of the year is
+the same for both. In each language the protocol has revisions (ISO/IEC 17025 §7.8.8): revision 0 is
 the first issue, a later one an amendment that replaces the one before. Each revision has one file
 of record per format, kept whole (signed, when it was signed), with the SHA-256 of its rendering
 before signing. Nothing here updates or deletes a record; the database's triggers refuse it too.
@@ -21,9 +25,10 @@ from app.errors import NpoError
 from app.storage.connection import Row
 from app.storage.store import Store, inserted, now_iso
 
-PREFIX = "НПО"
-ASCII_PREFIX = "NPO"
-_FILE_NAME = re.compile(rf"^({ASCII_PREFIX}-\d{{4}}-\d{{4,}})(?:-rev(\d+))?\.(ru|en)\.(html|pdf)$")
+PREFIX = "NPO"
+CYRILLIC_PREFIX = "НПО"
+"""The prefix of the numbers issued before the number became one Latin identifier."""
+_FILE_NAME = re.compile(rf"^({PREFIX}-\d{{4}}-\d{{4,}})(?:-rev(\d+))?\.(ru|en)\.(html|pdf)$")
 
 
 @dataclass(frozen=True)
@@ -45,7 +50,7 @@ class ProtocolRecord:
     @property
     def file_stem(self) -> str:
         """The number in Latin letters, for file names that travel well; a revision adds ``-revN``."""
-        stem = self.number.replace(PREFIX, ASCII_PREFIX, 1)
+        stem = self.number.replace(CYRILLIC_PREFIX, PREFIX, 1)
         return f"{stem}-rev{self.revision}" if self.revision else stem
 
     def edition(
@@ -285,9 +290,9 @@ def find_named(store: Store, file_name: str) -> Match | None:
     stem, revision, lang, fmt = parsed.groups()
     row = store.conn.execute(
         "SELECT f.* FROM protocol_issues f JOIN protocol_revisions r ON r.id = f.revision_id "
-        "JOIN protocols p ON p.id = r.protocol_id WHERE p.number = ? AND r.revision = ? AND r.lang = ? "
+        "JOIN protocols p ON p.id = r.protocol_id WHERE p.number IN (?, ?) AND r.revision = ? AND r.lang = ? "
         "AND f.format = ?",
-        (stem.replace(ASCII_PREFIX, PREFIX, 1), int(revision or 0), lang, fmt),
+        (stem, stem.replace(PREFIX, CYRILLIC_PREFIX, 1), int(revision or 0), lang, fmt),
     ).fetchone()
     return _match(store, row) if row else None
 

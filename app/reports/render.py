@@ -27,23 +27,18 @@ from app import __version__
 from app.maths.uncertainty import HP34401A_10V_1YEAR
 from app.reports.labels import Labels
 from app.reports.protocol import Protocol
+from drivers import texts
+from drivers.texts import decimal
 
 if TYPE_CHECKING:
     from app.study.runner import StudyResult
 
 TEMPLATES_DIR = Path(str(resources.files("app.reports") / "templates"))
-DIGITS = {"deg": 4, "V": 5, "V/(m/s²)": 6, "(°/h)/V": 3, "deg/s": 2, "s": 3, "m": 1, "m/s²": 5, "": 4}
-"""Decimals printed per unit: 0.0001° is 0.36″, 10 µV is below the voltmeters' resolution of interest."""
 
 
 def number(value: float | int | None, digits: int, lang: str) -> str:
     """A number as the protocol prints it: fixed decimals, a decimal comma in Russian, — for none."""
-    if value is None:
-        return "—"
-    text = f"{value:.{digits}f}"
-    if text.startswith("-") and float(text) == 0.0:
-        text = text[1:]  # no "-0.0000"
-    return text.replace(".", ",") if lang == "ru" else text
+    return "—" if value is None else decimal(float(value), digits, lang)
 
 
 def short(value: Any, lang: str) -> str:
@@ -55,7 +50,8 @@ def short(value: Any, lang: str) -> str:
 
 
 def value_of(value: float | None, unit: str, lang: str) -> str:
-    return number(value, DIGITS.get(unit, 4), lang)
+    """In the decimals of its unit, as every display prints it (`drivers.texts.DIGITS`)."""
+    return texts.number(value, unit, lang)
 
 
 def with_uncertainty(value: float | None, expanded_u: float | None, unit: str, lang: str) -> str:
@@ -63,6 +59,12 @@ def with_uncertainty(value: float | None, expanded_u: float | None, unit: str, l
     if value is None or expanded_u is None:
         return value_of(value, unit, lang)
     return f"{value_of(value, unit, lang)} ±\u00a0{value_of(expanded_u, unit, lang)}"  # wraps before ±, not after
+
+
+def unit_symbol(unit: str, lang: str) -> Markup:
+    """A unit's symbol kept whole on its line (a table cell breaks before it, never inside it)."""
+    symbol = texts.term("unit", unit, lang)
+    return Markup('<span class="u">{}</span>').format(symbol) if symbol else Markup("")
 
 
 def when(iso: str | None) -> str:
@@ -101,6 +103,7 @@ def environment(lang: str) -> jinja2.Environment:
     env.filters["dof"] = lambda value: "> 1000" if value > 1000 else number(value, 1, lang)
     env.filters["g"] = lambda value: short(value, lang)
     env.filters["when"] = when
+    env.filters["unit"] = lambda unit: unit_symbol(unit, lang)
     env.globals["inf"] = math.inf
     env.filters["svg"] = embed_svg
     return env

@@ -15,6 +15,7 @@ from app.procedures.model import Step
 from app.steps.kind import LIMITS, Checker, Context, LiveView, Outcome, Produced, Scope, StepKind, limits, verdict
 from app.storage.store import Established, Measurement, StepRecord, StoredState
 from drivers.protocols import Restorable
+from drivers.texts import term, text
 from drivers.vocabulary import RESISTORS, VOLTMETERS
 
 TRIMS = "trims"
@@ -42,7 +43,7 @@ def run(occurrence: Occurrence, ctx: Context) -> Outcome:
     max_tries = int(ctx.values.resolve(occurrence, spec["max_tries"]))
     low, high = limits(spec, occurrence, ctx)
     resistor = spec["resistor"]
-    label = RESISTORS[resistor]
+    label = term("resistor", resistor, ctx.lang)
     readings: list[float] = []
     tries = 0
     initial = None
@@ -64,7 +65,7 @@ def run(occurrence: Occurrence, ctx: Context) -> Outcome:
         "passed" if result == "pass" else "failed",
         measurements=[measurement],
         readings={spec["instrument"]: readings},
-        note="" if result == "pass" else f"not within limits after {tries} trims",
+        note="" if result == "pass" else text("engine.not_trimmed", ctx.lang, tries=tries),
     )
     state: dict[str, Any] = {"resistor": resistor}
     if isinstance(trims, Restorable):

@@ -10,6 +10,7 @@ from app.procedures import fields as f
 from app.procedures.model import Step
 from app.steps.kind import Checker, Context, Outcome, Scope, StepKind
 from app.storage.store import StepRecord
+from drivers.texts import term, text
 
 
 def check(checker: Checker, step: Step, scope: Scope) -> None:
@@ -25,8 +26,9 @@ def run(occurrence: Occurrence, ctx: Context) -> Outcome:
     except CalibrationRefused as refused:
         return Outcome(StepRecord("failed", error=str(refused)))
     if status == "aborted":
-        raise RunAborted(f"{occurrence.path}: the included procedure was aborted")
-    return Outcome(StepRecord("passed" if status == "passed" else "failed", note=f"included run ended {status}"))
+        raise RunAborted(text("engine.included_aborted", ctx.lang, path=occurrence.path))
+    ended = text("engine.included_ended", ctx.lang, status=term("status", status, ctx.lang))
+    return Outcome(StepRecord("passed" if status == "passed" else "failed", note=ended))
 
 
 KIND = StepKind(

@@ -233,10 +233,17 @@ class Store:
             raise
 
     def _procedure_id(self, conn: Connection, name: str, version: str, title: str, text: str) -> int:
-        return self._ensure(
+        """The procedure's row, found by its text's SHA-256: a procedure is its text, the same in every
+        language (the title column keeps the one it was first stored with); a run of it in the other
+        language finds the same row."""
+        digest = sha256_text(text)
+        row = conn.execute("SELECT id FROM procedures WHERE sha256 = ?", (digest,)).fetchone()
+        if row:
+            return int(row[0])
+        return inserted(
             conn,
-            "procedures",
-            {"name": name, "version": version, "title": title, "text": text, "sha256": sha256_text(text)},
+            "INSERT INTO procedures (name, version, title, text, sha256) VALUES (?, ?, ?, ?, ?)",
+            (name, version, title, text, digest),
         )
 
     def _create_run(

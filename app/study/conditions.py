@@ -7,7 +7,7 @@ bias). A plan is the list of conditions to run, each tagged with the groups it b
 one factor around the nominal, the full grid), and the noise-free defect sweeps (app.study.systematics).
 
 The default plan is one-factor-at-a-time sweeps around a nominal condition (the simulator's default
-maquette: zero −55 mV, delay 0.2 s, noise 1 mV, hysteresis ±50 mV, 6 °/s, 2 turns, 10 samples/s) and a
+engineering model: zero −55 mV, delay 0.2 s, noise 1 mV, hysteresis ±50 mV, 6 °/s, 2 turns, 10 samples/s) and a
 small full grid of speed × turns × noise, so that each factor's effect is seen alone and two interactions
 (speed with noise, turns with speed) are seen at all.
 """

@@ -19,7 +19,7 @@ _TEXT: dict[str, dict[Lang, str]] = {
     "rms": {"ru": "СКО от истины εN, ″", "en": "rms εN error, ″"},
     "error": {"ru": "ошибка εN, ″", "en": "εN error, ″"},
     "efficiency": {"ru": "эффективность", "en": "efficiency"},
-    "noise_mv": {"ru": "шум ДУС σ, мВ", "en": "ДУС noise σ, mV"},
+    "noise_mv": {"ru": "шум ДУС σ, мВ", "en": "rate sensor (ДУС) noise σ, mV"},
     "ratio_r": {"ru": "r = наклон шума / наклон сигнала", "en": "r = noise slope / signal slope"},
     "series_min": {"ru": "длительность серии, мин", "en": "series time, min"},
     "regime": {"ru": "r ≤ 0,2", "en": "r ≤ 0.2"},

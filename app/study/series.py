@@ -118,7 +118,7 @@ class SeriesRecord:
 
 
 def build_model(condition: Condition, geometry: Geometry, seed: int) -> DeviceModel:
-    """The simulator's default maquette on a manual clock, set to the condition (channel Y's zero,
+    """The simulator's default engineering model on a manual clock, set to the condition (channel Y's zero,
     noise, delay, the comparator's hysteresis, the defects)."""
     model = default_model(seed, time_scale=None, latitude_deg=condition.latitude_deg, psi_deg=geometry.psi_deg)
     model.dus_y.zero_v = condition.zero_v

@@ -12,8 +12,11 @@ from collections.abc import Sequence
 from html import escape
 from typing import Any
 
-WIDTH, HEIGHT = 860, 300
-LEFT, RIGHT, TOP, BOTTOM = 78, 150, 16, 40
+from app.web import i18n
+from drivers.texts import quantity, term
+
+WIDTH, HEIGHT = 860, 310
+LEFT, RIGHT, TOP, BOTTOM = 78, 210, 16, 50
 COLOURS = ("#1f4e8c", "#b05a00", "#1d6b2c", "#7a2a8c", "#8c1f2a", "#2a7a7a")
 
 
@@ -63,7 +66,12 @@ def trend_svg(entries: Sequence[Any], lang: str) -> str:
     def y(v: float) -> float:
         return TOP + (high - v) / (high - low) * plot_h
 
-    unit = escape(points[0][0].unit)
+    unit_code = points[0][0].unit
+    unit = escape(term("unit", unit_code, lang))
+
+    def shown(value: float) -> str:
+        return quantity(value, unit_code, lang)
+
     parts = [
         f'<svg class="trend" viewBox="0 0 {WIDTH} {HEIGHT}" role="img" xmlns="http://www.w3.org/2000/svg">',
         f'<rect x="{LEFT}" y="{TOP}" width="{plot_w}" height="{plot_h}" fill="#fff" stroke="#888"/>',
@@ -72,8 +80,8 @@ def trend_svg(entries: Sequence[Any], lang: str) -> str:
         parts.append(f'<line x1="{LEFT}" x2="{LEFT + plot_w}" y1="{y(tick):.1f}" y2="{y(tick):.1f}" stroke="#e3e7ec"/>')
         parts.append(f'<text x="{LEFT - 6}" y="{y(tick) + 4:.1f}" text-anchor="end" class="tick">{tick:.6g}</text>')
     days = sorted({dt.datetime.fromtimestamp(t).date() for _, t in points})
-    shown = days if len(days) <= 6 else [days[round(i * (len(days) - 1) / 5)] for i in range(6)]
-    for day in dict.fromkeys(shown):
+    labelled = days if len(days) <= 6 else [days[round(i * (len(days) - 1) / 5)] for i in range(6)]
+    for day in dict.fromkeys(labelled):
         t = dt.datetime.combine(day, dt.time(12)).timestamp()
         if t0 <= t <= t1:
             parts.append(
@@ -83,6 +91,10 @@ def trend_svg(entries: Sequence[Any], lang: str) -> str:
     parts.append(
         f'<text x="14" y="{TOP + plot_h / 2:.0f}" transform="rotate(-90 14 {TOP + plot_h / 2:.0f})" '
         f'text-anchor="middle" class="axis">{unit}</text>'
+    )
+    parts.append(
+        f'<text x="{LEFT + plot_w / 2:.0f}" y="{HEIGHT - 6}" text-anchor="middle" class="axis">'
+        f"{escape(i18n.text('history.axis_time', lang))}</text>"
     )
     devices = list(dict.fromkeys(entry.device for entry, _ in points))
     for number, device in enumerate(devices):
@@ -95,8 +107,9 @@ def trend_svg(entries: Sequence[Any], lang: str) -> str:
             if entry.before is not None:
                 parts.append(
                     f'<circle cx="{x(t):.1f}" cy="{y(entry.before):.1f}" r="3.5" fill="#fff" '
-                    f'stroke="{colour}" stroke-width="1.2"><title>{escape(device)} run {entry.run_id}: '
-                    f"{'до' if lang == 'ru' else 'before'} {entry.before:.6g} {unit}</title></circle>"
+                    f'stroke="{colour}" stroke-width="1.2"><title>{escape(device)}, '
+                    f"{escape(i18n.text('history.point_before', lang, run=entry.run_id, value=shown(entry.before)))}"
+                    "</title></circle>"
                 )
             if entry.after is not None:
                 if entry.after_u:
@@ -107,8 +120,9 @@ def trend_svg(entries: Sequence[Any], lang: str) -> str:
                 ring = ' stroke="#b00000" stroke-width="2"' if entry.exceeded else ""
                 parts.append(
                     f'<circle cx="{x(t):.1f}" cy="{y(entry.after):.1f}" r="4" fill="{colour}"{ring}>'
-                    f"<title>{escape(device)} run {entry.run_id}: {'после' if lang == 'ru' else 'after'} "
-                    f"{entry.after:.6g} {unit}</title></circle>"
+                    f"<title>{escape(device)}, "
+                    f"{escape(i18n.text('history.point_after', lang, run=entry.run_id, value=shown(entry.after)))}"
+                    "</title></circle>"
                 )
         legend_y = TOP + 14 + number * 18
         parts.append(
@@ -116,15 +130,17 @@ def trend_svg(entries: Sequence[Any], lang: str) -> str:
             f'<text x="{LEFT + plot_w + 26}" y="{legend_y}" class="legend">{escape(device)}</text>'
         )
     base = TOP + 14 + len(devices) * 18 + 8
-    parts.append(
-        f'<circle cx="{LEFT + plot_w + 16}" cy="{base - 4}" r="3.5" fill="#fff" stroke="#555"/>'
-        f'<text x="{LEFT + plot_w + 26}" y="{base}" class="legend">'
-        f"{'до калибровки' if lang == 'ru' else 'as found'}</text>"
-    )
-    parts.append(
-        f'<circle cx="{LEFT + plot_w + 16}" cy="{base + 14}" r="4" fill="#555"/>'
-        f'<text x="{LEFT + plot_w + 26}" y="{base + 18}" class="legend">'
-        f"{'после' if lang == 'ru' else 'as left'}</text>"
-    )
+    for number, (marker, key) in enumerate(
+        (
+            ('r="4" fill="#555"', "history.legend_after"),
+            ('r="3.5" fill="#fff" stroke="#555"', "history.legend_before"),
+            ('r="4" fill="#fff" stroke="#b00000" stroke-width="2"', "history.legend_exceeded"),
+        )
+    ):
+        y_legend = base + 18 * number
+        parts.append(
+            f'<circle cx="{LEFT + plot_w + 16}" cy="{y_legend - 4}" {marker}/>'
+            f'<text x="{LEFT + plot_w + 26}" y="{y_legend}" class="legend">{escape(i18n.text(key, lang))}</text>'
+        )
     parts.append("</svg>")
     return "".join(parts)

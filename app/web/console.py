@@ -29,6 +29,7 @@ from app.web.pages import environment, fmt_seconds
 from app.web.runs import Actor, RunManager
 from app.web.security import LazyToken, Sessions, SessionsFull, WebSession, same_origin, token_ok
 from app.web.throttle import SignInThrottle
+from drivers import texts
 
 
 @dataclass
@@ -82,8 +83,11 @@ class Console:
             "console": self,
             "active_run": active.run_id if active else None,
             "fmt_seconds": lambda s: fmt_seconds(s, lang),
+            "term": lambda kind, key: texts.term(kind, key, lang),
+            "qty": lambda value, unit: texts.quantity(value, unit, lang, "\u00a0"),
+            "value_of": lambda value, unit: texts.number(value, unit, lang),
+            "lim": lambda low, high, unit="": texts.limits(low, high, unit, lang),
             "path": request.url.path,
-            "label": lambda key, fallback: i18n.text(key, lang) if key in i18n.TEXTS else fallback,
             "query": request.url.query,
             **values,
         }

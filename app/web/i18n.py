@@ -1,8 +1,12 @@
-"""The console's own texts in Russian and English (the engine's prompts come in the run's language)."""
+"""The console's own texts in Russian and English: the words of its pages. The words it shares with
+the terminal and the protocols (states, verdicts, choices, units, sensors, instruments) are the
+catalogue's (`drivers.texts`), and the engine's prompts come in the run's language."""
 
 from __future__ import annotations
 
-LANGS = ("ru", "en")
+import string
+
+from drivers.texts import LANGS, language
 
 TEXTS: dict[str, dict[str, str]] = {
     "app": {"ru": "Пульт оператора НПО", "en": "NPO operator console"},
@@ -83,16 +87,6 @@ TEXTS: dict[str, dict[str, str]] = {
         "ru": "Прервать прогон? Платформа будет остановлена, SA1 — в «a».",
         "en": "Abort the run? The platform is stopped and SA1 set to «a».",
     },
-    "run.state.running": {"ru": "идёт", "en": "running"},
-    "run.state.pausing": {"ru": "пауза запрошена", "en": "pause requested"},
-    "run.state.paused": {"ru": "пауза", "en": "paused"},
-    "run.state.aborting": {"ru": "прерывается", "en": "aborting"},
-    "run.state.stopping": {"ru": "пульт останавливается", "en": "the console is stopping"},
-    "run.state.passed": {"ru": "пройден", "en": "passed"},
-    "run.state.failed": {"ru": "не пройден", "en": "failed"},
-    "run.state.aborted": {"ru": "прерван", "en": "aborted"},
-    "run.state.interrupted": {"ru": "приостановлен", "en": "interrupted"},
-    "run.state.running_elsewhere": {"ru": "идёт (в другом процессе)", "en": "running (in another process)"},
     "run.working": {"ru": "Выполняется", "en": "Working on"},
     "run.waiting": {"ru": "Ожидание ответа оператора", "en": "Waiting for the operator"},
     "run.refused": {"ru": "Не принято", "en": "Not accepted"},
@@ -111,8 +105,6 @@ TEXTS: dict[str, dict[str, str]] = {
     "run.simop": {"ru": "Отвечает симулированный оператор", "en": "The simulated operator answers"},
     "run.series": {"ru": "Серия εN", "en": "εN series"},
     "run.series_last": {"ru": "Последняя серия εN", "en": "Last εN series"},
-    "run.direction.fwd": {"ru": "вперёд", "en": "forward"},
-    "run.direction.rev": {"ru": "назад", "en": "back"},
     "run.platform": {"ru": "Угол платформы ε", "en": "Platform angle ε"},
     "run.travel": {"ru": "пройдено", "en": "travelled"},
     "run.trips": {"ru": "Срабатывания компаратора", "en": "Comparator trips"},
@@ -155,8 +147,6 @@ TEXTS: dict[str, dict[str, str]] = {
     "col.sensor": {"ru": "Датчик", "en": "Sensor"},
     "col.phase": {"ru": "Фаза", "en": "Phase"},
     "col.uncertainty": {"ru": "Неопределённость", "en": "Uncertainty"},
-    "verdict.pass": {"ru": "годен", "en": "pass"},
-    "verdict.fail": {"ru": "не годен", "en": "fail"},
     "runs.title": {"ru": "Прогоны", "en": "Runs"},
     "runs.none": {"ru": "Прогонов нет", "en": "No runs"},
     "filter.all": {"ru": "все", "en": "all"},
@@ -170,10 +160,6 @@ TEXTS: dict[str, dict[str, str]] = {
         "ru": "Выберите датчик и величину, чтобы увидеть тренд",
         "en": "Choose a sensor and a quantity to see the trend",
     },
-    "choice.retry": {"ru": "Повторить шаг", "en": "Retry the step"},
-    "choice.skip": {"ru": "Пропустить шаг", "en": "Skip the step"},
-    "choice.abort": {"ru": "Прервать прогон", "en": "Abort the run"},
-    "choice.continue": {"ru": "Продолжить", "en": "Continue"},
     "csrf.bad": {
         "ru": "Форма устарела или пришла не с этого пульта; обновите страницу.",
         "en": "The form is stale or did not come from this console; reload the page.",
@@ -225,11 +211,53 @@ TEXTS: dict[str, dict[str, str]] = {
         "en": "npo serve: the console answers only to the names {names}; --allowed-host adds a name "
         "or address the operators type",
     },
+    "history.before": {"ru": "до подстройки", "en": "as found"},
+    "history.after": {"ru": "после подстройки", "en": "as left"},
+    "history.change": {"ru": "изменение", "en": "change"},
+    "history.drift": {"ru": "уход", "en": "drift"},
+    "history.axis_time": {"ru": "дата калибровки", "en": "date of the calibration"},
+    "history.legend_before": {"ru": "до подстройки (как найдено)", "en": "as found (before trimming)"},
+    "history.legend_after": {"ru": "после подстройки, ± u", "en": "as left (after trimming), ± u"},
+    "history.legend_exceeded": {"ru": "уход больше допустимого", "en": "drift beyond its limit"},
+    "history.point_before": {"ru": "прогон {run}: до подстройки {value}", "en": "run {run}: as found {value}"},
+    "history.point_after": {"ru": "прогон {run}: после подстройки {value}", "en": "run {run}: as left {value}"},
+    "run.not_signed_in": {
+        "ru": "не входил в систему (пульт на этом компьютере)",
+        "en": "not signed in (a console on this computer)",
+    },
+    "run.answers": {"ru": "ответов", "en": "answers"},
+    "run.constants": {"ru": "Найденные калибровочные константы", "en": "The calibration constants found"},
+    "run.constants_hint": {
+        "ru": "до и после подстройки, с расширенной неопределённостью U (k = 2)",
+        "en": "before and after trimming, with the expanded uncertainty U (k = 2)",
+    },
+    "run.checks_of": {"ru": "проверок", "en": "checks"},
+    "run.checks_failed": {"ru": "не пройдено", "en": "failed"},
+    "run.stage": {"ru": "Этап", "en": "Stage"},
+    "run.condition": {"ru": "Условие", "en": "Condition"},
+    "col.before": {"ru": "До подстройки", "en": "Before trimming"},
+    "col.after": {"ru": "После подстройки", "en": "After trimming"},
+    "col.tolerance": {"ru": "Допуск", "en": "Tolerance"},
+    "time.s": {"ru": "{value} с", "en": "{value} s"},
+    "time.min": {"ru": "{value} мин", "en": "{value} min"},
+    "time.h": {"ru": "{value} ч", "en": "{value} h"},
 }
 
 
-def text(key: str, lang: str) -> str:
-    entry = TEXTS.get(key)
-    if entry is None:
-        return key
-    return entry[lang] if lang in entry else entry["en"]
+def _check_complete() -> None:
+    """Every text in both languages with the same ``{values}``: checked at import."""
+    for key, variants in TEXTS.items():
+        if set(variants) != set(LANGS):
+            raise AssertionError(f"the console text '{key}' is not in both languages")
+        fields = [{n for _, n, _, _ in string.Formatter().parse(variants[lang]) if n} for lang in LANGS]
+        if fields[0] != fields[1]:
+            raise AssertionError(f"the console text '{key}' has different values in ru and en")
+
+
+_check_complete()
+
+
+def text(key: str, lang: str, **values: object) -> str:
+    """The console's text ``key`` in ``lang``; an unknown key is a programming error (KeyError)."""
+    variant = TEXTS[key][language(lang)]
+    return variant.format(**values) if values else variant

@@ -12,7 +12,9 @@ from typing import Any
 import jinja2
 
 from app import __version__
+from app.web import i18n
 from drivers.angles import format_dms
+from drivers.texts import decimal
 
 TEMPLATES = Path(str(resources.files("app.web") / "templates"))
 PANELS = ("status", "question", "messages", "live", "matrix", "results")
@@ -43,11 +45,11 @@ def fmt_seconds(seconds: float | None, lang: str) -> str:
         return "—"
     seconds = max(0.0, seconds)
     if seconds < 90:
-        return f"{seconds:.0f} {'с' if lang == 'ru' else 's'}"
+        return i18n.text("time.s", lang, value=f"{seconds:.0f}")
     minutes = seconds / 60
     if minutes < 90:
-        return f"{minutes:.0f} {'мин' if lang == 'ru' else 'min'}"
-    return f"{minutes / 60:.1f} {'ч' if lang == 'ru' else 'h'}"
+        return i18n.text("time.min", lang, value=f"{minutes:.0f}")
+    return i18n.text("time.h", lang, value=decimal(minutes / 60, 1, lang))
 
 
 def fmt_when(iso: str | None) -> str:

@@ -15,7 +15,7 @@ Every link the bench has can be had here, so the whole method runs over each of 
         bench.write_station("sim-station.yaml")
         operator = bench.simulated_operator()
 
-Default device (`default_model`): the defects a fresh maquette has, so that stage 1 has trimming to
+Default device (`default_model`): the defects a fresh engineering model has, so that stage 1 has trimming to
 do and stage 2 has something to cancel:
 
 * accelerometers: 0.5 V/(m/s²) nominal; zero offsets +35 mV (X), −22 mV (Y); scale errors +1.2 %
@@ -74,7 +74,7 @@ def default_model(
     latitude_deg: float = DEFAULT_LATITUDE_DEG,
     psi_deg: float = 30.0,
 ) -> DeviceModel:
-    """The simulated maquette with the defects listed in the module doc."""
+    """The simulated engineering model with the defects listed in the module doc."""
     model = DeviceModel(
         latitude_deg=latitude_deg,
         seed=seed,

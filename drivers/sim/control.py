@@ -71,7 +71,7 @@ import numpy as np
 
 from drivers.manual import ManualDividingHead, ManualStand, trim_target
 from drivers.modbus_link import ModbusLink, float_to_registers, registers_to_float
-from drivers.operator import Lang
+from drivers.operator import shown_number
 from drivers.protocols import Operator, StandPosition
 from drivers.sim.geometry import MOUNT_AXES, POINTINGS, MountAxis, Pointing
 from drivers.sim.modbus_server import (
@@ -87,6 +87,7 @@ from drivers.sim.modbus_server import (
     T_SEED,
 )
 from drivers.sim.sensors import KNOBS
+from drivers.texts import LANGS, Lang, decimal, quantity, term, text
 
 DEFAULT_UNIT = 9
 _SEED_TAGS = {"stand": 0x5354, "operator": 0x4F50}
@@ -283,43 +284,12 @@ def seeded_rng(seed: int, purpose: str) -> np.random.Generator:
     return np.random.default_rng([seed & 0xFFFFFFFF, _SEED_TAGS[purpose]])
 
 
-_TEXTS: dict[str, dict[str, str]] = {
-    "en": {
-        "conditions": "{name}: ДУС conditions introduced on the simulator: delay {delay_s:g} s, noise {noise_v:g} V",
-        "trim_reading": "{name}: {resistor}: the reading is {value:.6g} {unit}, the target {target}",
-        "trim_turns": "{name}: how many turns of {resistor}? (+ raises; one turn {effect})",
-        "zero_effect": "moves the zero by {volts:+.3g} V",
-        "scale_effect": "changes the scale by {percent:+.3g} %",
-        "turned": "{name}: {resistor} turned by {turns:+g} to {position:g} turns",
-    },
-    "ru": {
-        "conditions": "{name}: на имитаторе заданы условия ДУС: задержка {delay_s:g} с, шум {noise_v:g} В",
-        "trim_reading": "{name}: {resistor}: показание {value:.6g} {unit}, цель {target}",
-        "trim_turns": "{name}: на сколько оборотов повернуть {resistor}? (+ увеличивает; один оборот {effect})",
-        "zero_effect": "сдвигает ноль на {volts:+.3g} В",
-        "scale_effect": "меняет масштаб на {percent:+.3g} %",
-        "turned": "{name}: {resistor} повёрнут на {turns:+g}, положение {position:g} об.",
-    },
-}
-
-# The simulator's own copy of the trims' names (drivers.vocabulary.RESISTORS is the executive's): the
-# simulator is the independent truth and learns nothing from the code it tests.
-RESISTOR_LABELS = {
-    "ptna_x_zero": "ПТНА_X (zero)",
-    "ptna_x_scale": "ПТНА_X (scale)",
-    "ptna_y_zero": "ПТНА_Y (zero)",
-    "ptna_y_scale": "ПТНА_Y (scale)",
-    "updus_x": "УПДУС_X",
-    "updus_y": "УПДУС_Y",
-    "ptnd_x": "ПТНД_X",
-    "ptnd_y": "ПТНД_Y",
-}
 TRIM_TURNS_LIMIT = 100.0
 
 
 def _check_lang(lang: str) -> None:
-    if lang not in _TEXTS:
-        raise ValueError(f"lang must be one of {sorted(_TEXTS)}, not {lang!r}")
+    if lang not in LANGS:
+        raise ValueError(f"lang must be one of {sorted(LANGS)}, not {lang!r}")
 
 
 def _identity(kind: str, serial: str | None, control: SimControl) -> str:
@@ -476,8 +446,7 @@ class _SimInstrument:
         lang: Lang = "en",
     ) -> None:
         _check_lang(lang)
-        self.name, self.operator, self.serial = name, operator, serial
-        self._texts = _TEXTS[lang]
+        self.name, self.operator, self.serial, self.lang = name, operator, serial, lang
         self.control = SimControl(host, port, unit, timeout_s, instrument=name)
 
     def identity(self) -> str:
@@ -487,7 +456,7 @@ class _SimInstrument:
         self.control.close()
 
     def _text(self, key: str, **values: object) -> str:
-        return self._texts[key].format(name=self.name, **values)
+        return text(f"sim.{key}", self.lang, **values)
 
 
 class SimConditions(_SimInstrument):
@@ -498,7 +467,8 @@ class SimConditions(_SimInstrument):
     def apply(self, delay_s: float, noise_v: float) -> dict[str, float]:
         """Introduce ``delay_s`` and ``noise_v`` on the simulator; returns them as applied."""
         self.control.set_conditions(delay_s, noise_v)
-        self.operator.show(self._text("conditions", delay_s=delay_s, noise_v=noise_v))
+        shown = {"delay": quantity(delay_s, "s", self.lang), "noise": quantity(noise_v, "V", self.lang)}
+        self.operator.show(self._text("conditions", **shown))
         return {"delay_s": float(delay_s), "noise_v": float(noise_v)}
 
 
@@ -514,14 +484,15 @@ class SimTrims(_SimInstrument):
         """One trim action of an adjust loop; the caller reads again."""
         if resistor not in KNOBS:
             raise ValueError(f"{self.name}: no trim resistor {resistor!r}; the resistors are {', '.join(KNOBS)}")
-        label = RESISTOR_LABELS[resistor]
-        target = trim_target(low, high, unit)
-        self.operator.show(self._text("trim_reading", resistor=label, value=value, unit=unit, target=target))
+        label = term("resistor", resistor, self.lang)
+        target = trim_target(low, high, unit, self.lang)
+        value_shown = quantity(value, unit, self.lang)
+        self.operator.show(self._text("trim_reading", resistor=label, value=value_shown, target=target))
         zero_v, scale = self._knob_sensitivity()
         effect = (
-            self._text("zero_effect", volts=zero_v)
+            self._text("zero_effect", volts=shown_number(zero_v, "V", self.lang))
             if KNOBS[resistor][1] == "zero"
-            else self._text("scale_effect", percent=100.0 * scale)
+            else self._text("scale_effect", percent=decimal(100.0 * scale, 2, self.lang))
         )
         turns = self.operator.ask_number(
             self._text("trim_turns", resistor=label, effect=effect),
@@ -531,7 +502,11 @@ class SimTrims(_SimInstrument):
             key=f"trim.{resistor}",
         )
         position = self.control.turn_knob(resistor, turns)
-        self.operator.show(self._text("turned", resistor=label, turns=turns, position=position))
+        self.operator.show(
+            self._text(
+                "turned", resistor=label, turns=decimal(turns, 2, self.lang), position=decimal(position, 2, self.lang)
+            )
+        )
 
     def established(self) -> dict[str, Any]:
         """Every knob's position, in turns (`drivers.protocols.Restorable`)."""

@@ -1,4 +1,4 @@
-"""The physics of the НПО maquette on its bench: the independent truth the maths is tested against.
+"""The physics of the НПО engineering model on its bench: the independent truth the maths is tested against.
 
 Nothing here imports ``app``: if the maths and this model shared code, a shared mistake would pass.
 

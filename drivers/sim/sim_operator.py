@@ -20,7 +20,7 @@ than the simulator's. It answers by the question's ``key``:
                                       ``human_factor`` (default 0.7 … 1.05), to 0.01 turn: the
                                       adjust loop takes a few tries and converges
 ``dus_conditions.delay_s/noise_v``    the conditions introduced on the simulator
-``engine.on_error`` / ``engine.paused`` / ``engine.on_fail``  ``abort`` / ``continue`` / ``continue``
+``engine.on_error`` / ``engine.paused`` / ``engine.on_fail``  ``abort`` / ``retry`` / ``next``
 anything else                         a confirmation: yes; a number or an angle: the midpoint of
                                       the limits, else the one limit given, else 0; a choice: the
                                       first; text: ``simulated operator``
@@ -47,7 +47,7 @@ from drivers.sim.sensors import KNOBS
 
 _T = TypeVar("_T")
 _STAND_RESOLUTION_ARCMIN = {"psi": 3.0, "theta": 6.0, "phi": 6.0}
-_CHOICES = {"engine.on_error": "abort", "engine.paused": "continue", "engine.on_fail": "continue"}
+_CHOICES = {"engine.on_error": "abort", "engine.paused": "retry", "engine.on_fail": "next"}
 # the simulator's own words for a certificate's distribution (drivers.manual has the executive's)
 _ACCURACY_DISTRIBUTIONS = ("normal", "rectangular")
 

@@ -22,7 +22,7 @@ def test_gyrocompass_reads_the_azimuth_in_dms_and_reasks_out_of_range() -> None:
     gyrocompass = ManualGyrocompass("gyrocompass", operator)
     assert gyrocompass.read_azimuth_deg() == pytest.approx(123.456)
     assert operator.transcript[0].refused == "400° is above the upper limit 360°"
-    assert "sight the platform mirror" in operator.transcript[0].prompt
+    assert "Sight the platform mirror with the gyrocompass (1Г17)" in operator.transcript[0].prompt
 
 
 def test_gyrocompass_wraps_360_to_0() -> None:
@@ -77,14 +77,14 @@ def test_stand_resolutions_and_nominal_range() -> None:
 def test_stand_in_russian() -> None:
     operator = ScriptedOperator(["да"], lang="ru")
     ManualStand("стенд", operator, lang="ru").set_position(0.0, 0.0, 0.0)
-    assert operator.transcript[0].prompt.startswith("стенд: установите стенд в Ψ = 0° 0′ 0″")
+    assert operator.transcript[0].prompt.startswith("Установите стенд КПА-5 в Ψ = 0° 0′ 0″")
 
 
 def test_quadrant_reads_an_angle_within_its_range() -> None:
     operator = ScriptedOperator(["200", "-0 0 12"])
     quadrant = ManualQuadrant("quadrant", operator, serial="17")
-    assert quadrant.read_angle_deg("the spindle") == pytest.approx(-12 / 3600)
-    assert operator.transcript[0].prompt == "quadrant: enter the optical quadrant reading of the spindle"
+    assert quadrant.read_angle_deg("spindle") == pytest.approx(-12 / 3600)
+    assert operator.transcript[0].prompt == "Enter the optical quadrant reading of the spindle"
     assert quadrant.identity() == "manual: optical quadrant, s/n 17"
 
 
@@ -92,7 +92,7 @@ def test_dividing_head_spindle_confirmed_or_aborted() -> None:
     operator = ScriptedOperator([True, False], lang="ru")
     head = ManualDividingHead("head", operator, lang="ru")
     head.set_spindle("vertical")
-    assert "установите шпиндель вертикально" in operator.transcript[0].prompt
+    assert "Установите шпиндель делительной головки вертикально" in operator.transcript[0].prompt
     with pytest.raises(OperatorAbort, match="оператор не подтвердил"):
         head.set_spindle("horizontal")
     with pytest.raises(ValueError, match="vertical or horizontal"):
@@ -115,9 +115,12 @@ def test_dividing_head_mount_in_both_languages() -> None:
     operator = ScriptedOperator([True, "да", "n"])
     ManualDividingHead("head", operator).mount("accel_x", "up")
     ManualDividingHead("head", operator, lang="ru").mount("dus_y", "east")
-    assert operator.transcript[0].prompt == "head: mount the device with the accelerometer X axis pointing up"
+    assert (
+        operator.transcript[0].prompt
+        == "Mount the device on the dividing head with the accelerometer X axis pointing up"
+    )
     assert operator.transcript[1].prompt == (
-        "head: установите прибор так, чтобы ось канала Y ДУС была направлена на восток"
+        "Установите прибор на делительной головке так, чтобы ось канала Y ДУС была направлена на восток"
     )
     with pytest.raises(OperatorAbort, match="did not confirm"):
         ManualDividingHead("head", operator).mount("accel_y", "horizontal")
@@ -130,7 +133,7 @@ def test_conditions_nominal_or_entered() -> None:
     conditions = ManualConditions("dus_conditions", operator)
     assert conditions.apply(delay_s=0.001, noise_v=0.01) == {"delay_s": 0.001, "noise_v": 0.01}
     assert conditions.apply(delay_s=0.001, noise_v=0.01) == {"delay_s": 0.002, "noise_v": 0.05}
-    assert "delay 0.001 s, noise 0.01 V" in operator.transcript[0].prompt
+    assert "delay 0.001 s, noise 0.01000 V" in operator.transcript[0].prompt
     assert operator.transcript[2].refused == "-1 s is below the lower limit 0 s"
     assert conditions.identity() == "manual: ДУС signal conditions"
 
@@ -140,25 +143,26 @@ def test_trims_tell_which_way_and_wait(value: float, direction: str) -> None:
     operator = ScriptedOperator([""])
     ManualTrims("trims", operator).trim("ptna_x_zero", value, -0.01, 0.01, "V")
     assert operator.shown == [
-        f"trims: trim ПТНА_X (zero): the reading is {value:g} V, {direction}; the target is -0.01 … 0.01 V"
+        f"Trim the accelerometer X zero trim (ПТНА_X): the reading is {value:.5f} V, {direction}; "
+        "the target is -0.01 V … 0.01 V"
     ]
-    assert operator.transcript[-1].prompt == "trims: ПТНА_X (zero) trimmed? (Enter to read again)"
+    assert operator.transcript[-1].prompt == "Is the accelerometer X zero trim (ПТНА_X) trimmed? (Enter to read again)"
 
 
 def test_trims_in_russian_and_declined() -> None:
     operator = ScriptedOperator(["нет"], lang="ru")
     with pytest.raises(OperatorAbort, match="оператор не подтвердил"):
-        ManualTrims("trims", operator, lang="ru").trim("ptnd_y", 1.5, 2.0, None, "В")
-    assert operator.shown == ["trims: подстройте ПТНД_Y: показание 1.5 В, увеличьте; цель ≥ 2 В"]
+        ManualTrims("trims", operator, lang="ru").trim("ptnd_y", 1.5, 2.0, None, "V")
+    assert operator.shown == ["Подстройте ПТНД_Y (масштаб ДУС Y): показание 1,50000 В, увеличьте; цель ≥ 2 В"]
 
 
 def test_every_question_carries_its_key_so_a_simulated_operator_can_answer_by_it() -> None:
     answers: dict[str, object] = {
         "gyrocompass.azimuth": "90",
         "stand.set": False,
-        "stand.psi": "10",
-        "stand.theta": "1",
-        "stand.phi": "2",
+        "stand.psi": "0 09",
+        "stand.theta": "0 30",
+        "stand.phi": "-0 30",
         "quadrant.angle": "0 0 5",
         "dividing_head.spindle": True,
         "dividing_head.mount": True,
@@ -171,7 +175,7 @@ def test_every_question_carries_its_key_so_a_simulated_operator_can_answer_by_it
     }
     operator = ScriptedOperator(lambda question: answers[question.key or ""])
     ManualGyrocompass("gyrocompass", operator).read_azimuth_deg()
-    assert ManualStand("stand", operator).set_position(0, 0, 0) == StandPosition(10.0, 1.0, 2.0, True)
+    assert ManualStand("stand", operator).set_position(0, 0, 0) == StandPosition(0.15, 0.5, -0.5, True)
     ManualQuadrant("quadrant", operator).read_angle_deg()
     head = ManualDividingHead("dividing_head", operator)
     head.set_spindle("vertical")
@@ -183,3 +187,26 @@ def test_every_question_carries_its_key_so_a_simulated_operator_can_answer_by_it
     }
     ManualTrims("trims", operator).trim("ptna_x_zero", 0.5, -0.1, 0.1, "V")
     assert [entry.key for entry in operator.transcript if entry.kind != "show"] == list(answers)
+
+
+def test_a_vernier_reading_far_from_the_setting_is_asked_again_with_the_difference() -> None:
+    """More than five times the vernier's accuracy (3′ for Ψ: 15′) from the setting: the difference is
+    shown and the reading asked again until it is plausible or the operator confirms it."""
+    operator = ScriptedOperator(["n", "93", "n", "90 02", "0", "0"])
+    position = ManualStand("stand", operator).set_position(90.0, 0.0, 0.0)
+    assert (position.psi_deg, position.remarks) == (pytest.approx(90 + 2 / 60), ())
+    asked = [entry.prompt for entry in operator.transcript if entry.key == "stand.far.psi"]
+    assert asked == [
+        "The reading Ψ = 93° 0′ 0″ differs from the setting 90° 0′ 0″ by 3° 0′ 0″, more than five times the "
+        "vernier's accuracy (0° 15′ 0″). Is the reading right? (no: enter it again)"
+    ]
+
+
+def test_a_far_reading_the_operator_confirms_is_kept_as_a_deviation() -> None:
+    operator = ScriptedOperator(["нет", "359", "да", "0 30", "0"], lang="ru")
+    position = ManualStand("stand", operator, lang="ru").set_position(1.0, 0.0, 0.0)
+    assert position.psi_deg == 359.0 and position.theta_deg == 0.5
+    assert position.remarks == (
+        "Ψ: отсчёт по нониусу 359° 0′ 0″ отличается от заданного 1° 0′ 0″ на -2° 0′ 0″ (больше 0° 15′ 0″); "
+        "оператор подтвердил отсчёт",
+    )

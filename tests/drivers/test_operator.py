@@ -57,8 +57,8 @@ def test_numbers_are_read_with_either_decimal_mark(answer: object, expected: flo
 @pytest.mark.parametrize(
     ("answer", "reason"),
     [
-        ("abc", "'abc' is not a number"),
-        ("", "'' is not a number"),
+        ("abc", "“abc” is not a number"),
+        ("", "“” is not a number"),
         ("1_000", "not a number"),
         ("nan", "not a number"),
         ("inf", "not a number"),
@@ -85,7 +85,7 @@ def test_limits_are_inclusive() -> None:
     ("answer", "reason"),
     [
         ("123 75", "minutes must be in \\[0, 60\\)"),
-        ("north", "cannot read 'north'"),
+        ("north", "cannot read “north”"),
         ("361", "361° is above the upper limit 360°"),
         ("-1° 0′", "-1° is below the lower limit 0°"),
     ],
@@ -118,7 +118,7 @@ def test_choice_by_text_or_number() -> None:
     question = Question("choice", "Position", choices=("vertical", "horizontal"))
     assert parse_answer(question, "Horizontal") == "horizontal"
     assert parse_answer(question, "1") == "vertical"
-    with pytest.raises(InvalidAnswer, match="'3' is not one of the choices: 1\\) vertical, 2\\) horizontal"):
+    with pytest.raises(InvalidAnswer, match="“3” is not one of the choices: 1\\) vertical, 2\\) horizontal"):
         parse_answer(question, "3")
 
 
@@ -138,7 +138,7 @@ def test_terminal_reasks_until_the_answer_is_good_and_shows_each_reason() -> Non
     assert operator.ask_number("Accelerometer X output", "V", 0, 10) == 2.5
     assert output.getvalue() == (
         "Accelerometer X output [0 V … 10 V]: abc\n"
-        "  ✗ 'abc' is not a number; try again\n"
+        "  ✗ “abc” is not a number; try again\n"
         "Accelerometer X output [0 V … 10 V]: -5\n"
         "  ✗ -5 V is below the lower limit 0 V; try again\n"
         "Accelerometer X output [0 V … 10 V]: 12,5\n"
@@ -160,7 +160,7 @@ def test_terminal_confirm_and_choice() -> None:
     assert operator.confirm("Set SA1 to «a»") is True
     assert operator.ask_choice("Spindle", ["vertical", "horizontal"]) == "horizontal"
     text = output.getvalue()
-    assert "Set SA1 to «a» [Enter = yes, n = no]: maybe\n  ✗ 'maybe': answer y (yes) or n (no)" in text
+    assert "Set SA1 to «a» [Enter = yes, n = no]: maybe\n  ✗ “maybe”: answer y (yes) or n (no)" in text
     assert "Spindle\n  1) vertical\n  2) horizontal\n> x\n" in text
 
 
@@ -187,7 +187,7 @@ def test_end_of_input_aborts_instead_of_looping(ask) -> None:
 
 def test_terminal_max_attempts() -> None:
     operator = TerminalOperator(io.StringIO("a\nb\nc\n1\n"), io.StringIO(), max_attempts=2)
-    with pytest.raises(OperatorAbort, match="no valid answer to 'U' after 2 attempts"):
+    with pytest.raises(OperatorAbort, match="no valid answer to “U” after 2 attempts"):
         operator.ask_number("U", "V")
 
 
@@ -197,7 +197,7 @@ def test_readings_print_lines_when_not_a_tty() -> None:
     operator.show_reading("U_X", 0.0002, "V", -0.001, 0.001)
     operator.show_reading("ε", 12.5, "°")
     assert output.getvalue() == (
-        "U_X: 0.00123457 V [-0.001 V … 0.001 V] HIGH\nU_X: 0.0002 V [-0.001 V … 0.001 V] OK\nε: 12.5 ° OK\n"
+        "U_X: 0.00123 V [-0.001 V … 0.001 V] HIGH\nU_X: 0.00020 V [-0.001 V … 0.001 V] OK\nε: 12.5000° OK\n"
     )
 
 
@@ -208,7 +208,7 @@ def test_readings_rewrite_one_line_on_a_tty_and_a_prompt_starts_a_new_line() -> 
     operator.show_reading("U_Y", 0.5, "V", low=0.0)
     operator.confirm("Zero trimmed?")
     assert output.getvalue() == (
-        "\rU_Y: -0.5 V [0 V … ] LOW\x1b[K\rU_Y: 0.5 V [0 V … ] OK\x1b[K\nZero trimmed? [Enter = yes, n = no]: \n"
+        "\rU_Y: -0.50000 V [0 V … ] LOW\x1b[K\rU_Y: 0.50000 V [0 V … ] OK\x1b[K\nZero trimmed? [Enter = yes, n = no]: \n"
     )
 
 
@@ -242,7 +242,7 @@ def test_scripted_operator_answers_from_a_queue_and_reasks_on_bad_answers() -> N
 def test_scripted_operator_runs_out_of_answers() -> None:
     operator = ScriptedOperator(["1"])
     operator.ask_number("first", "V")
-    with pytest.raises(OperatorAbort, match="no answer left for 'second'"):
+    with pytest.raises(OperatorAbort, match="no answer left for “second”"):
         operator.ask_number("second", "V")
 
 
@@ -276,9 +276,9 @@ def test_a_callable_that_keeps_answering_badly_is_stopped() -> None:
 def test_scripted_operator_keeps_what_was_shown() -> None:
     operator = ScriptedOperator([], lang="ru")
     operator.show("Установите переключатель SA1 в положение «a»")
-    operator.show_reading("U_X", 1.0, "В", 0, 2)
+    operator.show_reading("U_X", 1.0, "V", 0, 2)
     assert operator.shown == ["Установите переключатель SA1 в положение «a»"]
-    assert operator.transcript[1] == TranscriptEntry("reading", "U_X: 1 В [0 В … 2 В] НОРМА", value=1.0)
+    assert operator.transcript[1] == TranscriptEntry("reading", "U_X: 1,00000 В [0 В … 2 В] НОРМА", value=1.0)
 
 
 def test_unknown_language_and_empty_choices_are_refused() -> None:
@@ -308,4 +308,4 @@ def test_text_may_be_empty_and_must_be_text() -> None:
     assert output.getvalue() == "Reason: \n"
     scripted = ScriptedOperator([5, "five"])
     assert scripted.ask_text("Reason") == "five"
-    assert scripted.transcript[0].refused == "5 is not an answer to this question"
+    assert scripted.transcript[0].refused == "“5” is not an answer to this question"

@@ -92,7 +92,7 @@ def test_a_run_goes_through_every_step_and_records_it(tmp_path: Path, store) -> 
 
 def test_a_declined_instruction_fails_the_step(tmp_path: Path, store) -> None:
     proc = procedure(tmp_path, "  - id: hello\n    kind: instruction\n    text: Begin\n")
-    session, run_id = start(store, proc, ScriptedOperator([False, "continue"]))
+    session, run_id = start(store, proc, ScriptedOperator([False, "next"]))
     assert session.run(proc, run_id).status == "failed"
     assert store.show_run(run_id)["steps"][0]["state"] == "failed"
 
@@ -186,7 +186,7 @@ def test_a_missing_value_fails_the_step_that_needs_it(tmp_path: Path, store) -> 
     low: 0
 """
     proc = procedure(tmp_path, steps, parameters="  text: {value: [1]}\n")
-    session, run_id = start(store, proc, ScriptedOperator(["continue"]))
+    session, run_id = start(store, proc, ScriptedOperator(["next"]))
     assert session.run(proc, run_id).status == "failed"
     steps = {s["path"]: s for s in store.show_run(run_id)["steps"]}
     assert steps["bad"]["state"] == "failed" and "level_azimuth" in steps["bad"]["error"]

@@ -128,14 +128,14 @@ def test_numbers_are_per_year_and_stable(sim_campaign: Campaign, tmp_path) -> No
         ids = sim_campaign.ids
         other = ids["stage2"]
         first = registry.issue(store, stage_run_ids(store, [ids["campaign"]]), dt.date(2026, 3, 1))
-        assert first.number == "НПО-2026-0001" and first.issued == "2026-03-01"
+        assert first.number == "NPO-2026-0001" and first.issued == "2026-03-01"
         assert first.file_stem == "NPO-2026-0001"
         same = registry.issue(
             store, stage_run_ids(store, [ids["stage3"], ids["stage1"], ids["stage2"]]), dt.date(2027, 1, 1)
         )
         assert same == first
-        assert registry.issue(store, [other], dt.date(2026, 5, 1)).number == "НПО-2026-0002"
-        assert registry.issue(store, [ids["stage1"]], dt.date(2027, 1, 5)).number == "НПО-2027-0001"
+        assert registry.issue(store, [other], dt.date(2026, 5, 1)).number == "NPO-2026-0002"
+        assert registry.issue(store, [ids["stage1"]], dt.date(2027, 1, 5)).number == "NPO-2027-0001"
 
 
 def test_a_protocol_covers_one_device(sim_campaign: Campaign, tmp_path) -> None:

@@ -128,7 +128,7 @@ def test_an_untouched_protocol_passes_both_checks(lab: Lab, capsys: pytest.Captu
     for fmt, kind in (("pdf", "PAdES, valid"), ("html", "detached CMS, valid")):
         status, out = verify(lab, lab.files[fmt], capsys, "--certificate", str(lab.cert))
         assert status == 0, out
-        assert f"matches protocol НПО-2026-0001 (en, {fmt})" in out
+        assert f"matches protocol NPO-2026-0001 (en, {fmt})" in out
         assert "record:    OK — the file of record" in out and "issued 2026-12-14 by Ivanov I." in out
         assert f"signature: OK — {kind}, by «Лаборатория 12»" in out
         assert f"trusted certificate: {lab.cert}" in out
@@ -144,7 +144,7 @@ def test_a_pdf_edited_by_one_byte_fails_both_checks(
     edited.write_bytes(bytes(data))
     status, out = verify(lab, edited, capsys, "--certificate", str(lab.cert))
     assert status == 1
-    assert "DOES NOT MATCH protocol НПО-2026-0001 (en, pdf)" in out
+    assert "DOES NOT MATCH protocol NPO-2026-0001 (en, pdf)" in out
     assert "record:    FAILED — its SHA-256" in out and "is not that of the file of record" in out
     assert "signature: FAILED — the signed content was altered" in out
 
@@ -206,7 +206,7 @@ def test_a_protocol_rendered_from_an_edited_database_fails_and_is_amended_only_a
     base = ["report", "--db", str(db), "--certificate", str(cert), "--verify"]
     assert main([*base, str(forgery)]) == 1
     out = capsys.readouterr().err
-    assert "DOES NOT MATCH protocol НПО-2026-0001 (en, pdf)" in out
+    assert "DOES NOT MATCH protocol NPO-2026-0001 (en, pdf)" in out
     assert "record:    FAILED" in out and "signature: FAILED — the PDF carries no signature" in out
     forgery.write_bytes(load_signer(forger_key, forger_cert).sign_pdf(forged_pdf, "issued", "Лаборатория 12"))
     assert main([*base, str(forgery)]) == 1
@@ -219,14 +219,14 @@ def test_a_protocol_rendered_from_an_edited_database_fails_and_is_amended_only_a
     again = ["report", str(ids["stage2"]), "--lang", "en", "--db", str(db), "--out", str(tmp_path / "again")]
     assert main([*again, "--by", "Petrov P."]) == 0
     out = capsys.readouterr().out
-    assert "NPO-2026-0001-rev1.en.pdf: НПО-2026-0001 rev. 1 (en, pdf) issued" in out
-    assert "by Petrov P., an amendment replacing НПО-2026-0001 (the content changed)" in out
+    assert "NPO-2026-0001-rev1.en.pdf: NPO-2026-0001 rev. 1 (en, pdf) issued" in out
+    assert "by Petrov P., an amendment replacing NPO-2026-0001 (the content changed)" in out
     amended = tmp_path / "again" / "NPO-2026-0001-rev1.en.pdf"
     text = " ".join(page.extract_text() for page in PdfReader(amended).pages)
-    assert "НПО-2026-0001 rev. 1" in text
-    assert "Amended report: revision 1 of" in text and "replacing НПО-2026-0001 of 2026-12-14" in text
+    assert "NPO-2026-0001 rev. 1" in text
+    assert "Amended report: revision 1 of" in text and "replacing NPO-2026-0001 of 2026-12-14" in text
     assert main([*base, str(amended)]) == 0
-    assert "matches protocol НПО-2026-0001 rev. 1 (en, pdf)" in capsys.readouterr().out
+    assert "matches protocol NPO-2026-0001 rev. 1 (en, pdf)" in capsys.readouterr().out
     assert main([*base, str(original.path)]) == 0, "an amendment does not unmake what was issued"
     with Store(db) as store:
         rows = store.conn.execute(
@@ -244,7 +244,7 @@ def test_rendering_again_gives_the_file_of_record_and_logs_the_copy(lab: Lab, tm
         assert store.conn.execute("SELECT COUNT(*) FROM protocol_revisions").fetchone()[0] == count
         copies = store.conn.execute("SELECT issued_by FROM protocol_copies").fetchall()
     for item in again:
-        assert not item.new and item.designation == "НПО-2026-0001" and item.issued == "2026-12-14"
+        assert not item.new and item.designation == "NPO-2026-0001" and item.issued == "2026-12-14"
         assert item.path.read_bytes() == lab.files[item.format].read_bytes(), "the signed file of record, not re-signed"
         assert item.signer == "Лаборатория 12", "signed at its issue, though no key is configured now"
     assert Path(f"{again[0].path}.p7s").read_bytes() == Path(f"{lab.files['html']}.p7s").read_bytes()

@@ -40,8 +40,8 @@ def store(rendered: Rendered):
 
 def test_title_number_lab_site_and_dates(ru: str, en: str) -> None:
     assert "Протокол испытаний" in ru and "Test report" in en
-    assert "№ НПО-2026-0001" in ru and "End of test report No. НПО-2026-0001" in en
-    assert "Конец протокола № НПО-2026-0001" in ru
+    assert "№ NPO-2026-0001" in ru and "End of test report No. NPO-2026-0001" in en
+    assert "Конец протокола № NPO-2026-0001" in ru
     assert "Лаборатория, место испытаний Simulator" in ru
     assert "55,7500°" in ru and "55.7500°" in en
     assert "0,0 м" in ru and "9,81564 м/с²" in ru
@@ -83,7 +83,7 @@ def test_signatures_statement_and_end(ru: str, en: str) -> None:
     assert "Результаты испытаний относятся только к объекту, прошедшему испытания" in ru
     assert "The results relate only to the item tested" in en
     assert "Утверждаю" in ru and "Approved by" in en and "подпись" in ru and "signature" in en
-    assert ru.rstrip().endswith("— Конец протокола № НПО-2026-0001 —")
+    assert ru.rstrip().endswith("— Конец протокола № NPO-2026-0001 —")
 
 
 def test_stage3_numbers_equal_the_stored_ones(ru: str, store: Store, rendered: Rendered) -> None:

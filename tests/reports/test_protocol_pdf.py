@@ -28,7 +28,7 @@ def test_every_page_has_the_number_and_page_x_of_y(pages: dict[str, list[str]]) 
         count = len(pages[lang])
         assert count >= 5
         for index, text in enumerate(pages[lang], start=1):
-            assert "НПО-2026-0001" in text
+            assert "NPO-2026-0001" in text
             assert label.format(index, count) in text
 
 
@@ -36,7 +36,7 @@ def test_cyrillic_intact_and_selectable(pages: dict[str, list[str]]) -> None:
     text = "\n".join(pages["ru"])
     assert "ПРОТОКОЛ ИСПЫТАНИЙ" in text
     assert "Калибровка акселерометров и ДУС" in text
-    assert "Конец протокола № НПО-2026-0001" in text
+    assert "Конец протокола № NPO-2026-0001" in text
     assert "Результаты испытаний относятся только к объекту" in re.sub(r"\s+", " ", text)
 
 
@@ -69,19 +69,19 @@ def test_a_re_render_is_byte_identical(rendered: Rendered, tmp_path) -> None:
     for path in again:
         assert path.read_bytes() == rendered.paths[("ru", path.suffix[1:])].read_bytes()
     html, pdf = (rendered.paths[("ru", fmt)].read_bytes() for fmt in ("html", "pdf"))
-    assert render_pdf(html, ISSUED.isoformat(), "НПО-2026-0001/rev0/ru") == pdf, "the PDF renders byte for byte again"
+    assert render_pdf(html, ISSUED.isoformat(), "NPO-2026-0001/rev0/ru") == pdf, "the PDF renders byte for byte again"
 
 
 def test_verify(rendered: Rendered, tmp_path, capsys) -> None:
     pdf = rendered.paths[("en", "pdf")]
     assert main(["report", "--verify", str(pdf), "--db", str(rendered.db)]) == 0
-    assert "matches protocol НПО-2026-0001 (en, pdf)" in capsys.readouterr().out
+    assert "matches protocol NPO-2026-0001 (en, pdf)" in capsys.readouterr().out
     altered = tmp_path / pdf.name
     shutil.copy(pdf, altered)
     with altered.open("ab") as handle:
         handle.write(b"\n%")
     assert main(["report", "--verify", str(altered), "--db", str(rendered.db)]) == 1
-    assert "DOES NOT MATCH protocol НПО-2026-0001" in capsys.readouterr().err
+    assert "DOES NOT MATCH protocol NPO-2026-0001" in capsys.readouterr().err
     stranger = tmp_path / "other.html"
     stranger.write_text("<html></html>")
     assert main(["report", "--verify", str(stranger), "--db", str(rendered.db)]) == 1

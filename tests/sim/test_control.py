@@ -323,7 +323,7 @@ def test_conditions_applied_and_shown(server: SimModbusServer, model: DeviceMode
     conditions = SimConditions("dus_conditions", operator, port=server.port, lang="ru")
     assert conditions.apply(delay_s=0.5, noise_v=0.005) == {"delay_s": 0.5, "noise_v": 0.005}
     assert model.dus_delay_s == pytest.approx(0.7, rel=1e-6)
-    assert "0.5" in operator.shown[-1] and "задержка" in operator.shown[-1]
+    assert "задержка 0,500 с, шум 0,00500 В" in operator.shown[-1]
     assert conditions.identity() == "simulator: ДУС signal conditions"
 
 

@@ -153,7 +153,8 @@ def test_trim_turns_undershoot_or_overshoot_within_the_human_factor(
 def test_engine_questions_and_defaults(operator: SimulatedOperator, server: SimModbusServer) -> None:
     assert operator.confirm("ready?") is True
     assert operator.ask_choice("error", ["retry", "skip", "abort"], key="engine.on_error") == "abort"
-    assert operator.ask_choice("paused", ["abort", "skip", "continue"], key="engine.paused") == "continue"
+    assert operator.ask_choice("paused", ["abort", "skip", "retry"], key="engine.paused") == "retry"
+    assert operator.ask_choice("failed", ["abort", "retry", "next"], key="engine.on_fail") == "next"
     assert operator.ask_choice("pick", ["b", "a"]) == "b"
     assert operator.ask_choice("error", ["retry"], key="engine.on_error") == "retry"
     with pytest.raises(ValueError):

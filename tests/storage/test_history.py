@@ -125,7 +125,7 @@ def test_plot(db, tmp_path, capsys, suffix: str) -> None:
     out = tmp_path / f"trend.{suffix}"
     assert main(["history", "plot", "--db", str(db), "--sensor", "dus_x", "--out", str(out), "--lang", "en"]) == 0
     data = out.read_bytes()
-    assert data.startswith(b"\x89PNG") if suffix == "png" else "ДУС channel X" in data.decode("utf-8")
+    assert data.startswith(b"\x89PNG") if suffix == "png" else "Rate sensor (ДУС), channel X" in data.decode("utf-8")
     assert main(["history", "plot", "--db", str(db), "--device", "nobody", "--out", str(out)]) == 2
     assert "nothing to plot" in capsys.readouterr().err
 

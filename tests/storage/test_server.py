@@ -99,10 +99,10 @@ def test_protocol_numbers_and_the_append_only_record_on_the_server(stage1: tuple
     with Store(url) as store:
         first = registry.issue(store, [run_id])
         assert registry.issue(store, [run_id]) == first, "the same runs keep their number"
-        assert re.fullmatch(r"НПО-\d{4}-0001", first.number)
+        assert re.fullmatch(r"NPO-\d{4}-0001", first.number)
         with pytest.raises(StorageError, match="protocols are append-only: an issued number is never changed"):
             with store.write() as conn:
-                conn.execute("UPDATE protocols SET number = 'НПО-1999-0001'")
+                conn.execute("UPDATE protocols SET number = 'NPO-1999-0001'")
     with psycopg.connect(url, autocommit=True) as raw:  # a client beside the application
         for statement, refusal in (
             ("DELETE FROM protocols", "never removed"),

@@ -43,7 +43,7 @@ id: campaign
 version: "1.0"
 title:
   ru: "Испытания макета НПО: калибровка, серии εN, углы на стенде КПА-5"
-  en: "Tests of the НПО maquette: calibration, εN series, angles on the KPA-5 stand"
+  en: "Tests of the engineering model of the НПО: calibration, εN series, angles on the KPA-5 stand"
 instruments: []
 parameters:
   turns: {value: 2, unit: turn}

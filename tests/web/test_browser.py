@@ -119,7 +119,7 @@ def test_a_short_stage3_run_from_start_to_protocol(console: Server, page: Any, s
     with page.expect_download() as html_download:
         page.click("#protocol-html")
     html = Path(html_download.value.path()).read_text(encoding="utf-8")
-    assert "НПО-101" in html and re.search(r"НПО-\d{4}-\d{4}", html)
+    assert "НПО-101" in html and re.search(r"NPO-\d{4}-\d{4}", html)
     assert html_download.value.suggested_filename.endswith(".en.html")
     with page.expect_download() as pdf_download:
         page.click("#protocol-pdf")

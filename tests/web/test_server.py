@@ -126,7 +126,7 @@ def test_start_answer_and_one_run_per_station(loopback: TestClient) -> None:
         headers={"HX-Request": "true"},
     )
     assert refused.status_code == 204 and refused.headers["X-Verdict"] == "refused"
-    assert "&#39;abc&#39; is not a number" in loopback.get("/runs/1").text
+    assert "“abc” is not a number" in loopback.get("/runs/1").text
     qid = wait_question(loopback, 1, "entry.u")
     loopback.post("/runs/1/answer", data={"csrf_token": csrf, "question_id": str(qid), "kind": "number", "answer": "2"})
     qid = wait_question(loopback, 1, "entry.angle")

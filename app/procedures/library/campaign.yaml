@@ -3,7 +3,7 @@ id: campaign
 version: "1.0"
 title:
   ru: "Испытания макета НПО: калибровка, серии εN, углы на стенде КПА-5"
-  en: "Tests of the НПО maquette: calibration, εN series, angles on the KPA-5 stand"
+  en: "Tests of the engineering model of the ground orientation device (НПО): calibration, εN series, angles on the KPA-5 stand"
 description:
   ru: "Три этапа методики для одного прибора, каждый своим прогоном."
   en: "The method's three stages for one device, each as a run of its own."

@@ -3,7 +3,7 @@ id: stage1_calibration
 version: "1.0"
 title:
   ru: "Этап 1. Калибровка акселерометров и ДУС"
-  en: "Stage 1. Calibration of the accelerometers and the ДУС"
+  en: "Stage 1. Calibration of the accelerometers and the rate sensor (ДУС)"
 description:
   ru: >-
     Прибор на оптической делительной головке, ось OZ вдоль шпинделя. Каждая ось акселерометра
@@ -12,14 +12,14 @@ description:
     нуля в УПДУС), затем поворотом на 90° по азимуту в плоскость меридиана (подстройка масштаба в ПТНД).
   en: >-
     The device on the optical dividing head, OZ along the spindle. Each accelerometer axis is brought
-    horizontal (zero trimmed in ПТНА), then vertical up and down (scale trimmed in ПТНА). Each ДУС
-    channel's axis is brought horizontal and East–West (zero compensated in УПДУС), then turned 90° in
-    azimuth into the meridian (scale trimmed in ПТНД).
+    horizontal (its zero trimmed with the resistor ПТНА), then vertical up and down (its scale trimmed
+    with ПТНА). Each rate sensor (ДУС) channel's axis is brought horizontal and East–West (its zero
+    compensated with УПДУС), then turned 90° in azimuth into the meridian (its scale trimmed with ПТНД).
 instruments: [voltmeter_x, voltmeter_y, sa1, platform, dividing_head, quadrant, gyrocompass, trims]
 parameters:
   samples: {value: 10, title: {ru: "Отсчётов вольтметра", en: "Voltmeter readings"}}
   accel_scale_v_per_ms2: {value: 0.5, unit: V/(m/s²), title: {ru: "Номинальный масштаб акселерометра", en: "Nominal accelerometer scale"}}
-  dus_scale_dph_per_v: {value: 10.0, unit: (°/h)/V, title: {ru: "Номинальный масштаб ДУС", en: "Nominal ДУС scale"}}
+  dus_scale_dph_per_v: {value: 10.0, unit: (°/h)/V, title: {ru: "Номинальный масштаб ДУС", en: "Nominal rate sensor (ДУС) scale"}}
   zero_tolerance_v: {value: 0.002, unit: V, title: {ru: "Допуск нуля", en: "Zero tolerance"}}
   scale_tolerance: {value: 0.002, title: {ru: "Относительный допуск масштаба", en: "Relative scale tolerance"}}
   verticality_deg: {value: 0.05, unit: deg, title: {ru: "Допуск вертикальности шпинделя", en: "Spindle verticality tolerance"}}

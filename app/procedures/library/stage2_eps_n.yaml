@@ -15,16 +15,16 @@ description:
     во много раз меньше оборотов.
   en: >-
     OZ vertical. The platform turns at a small constant speed n turns one way and n back; εN follows
-    from the comparator readings and from the harmonic fit of the ДУС signal, which the voltmeter
+    from the comparator readings and from the harmonic fit of the rate sensor (ДУС) signal, which the voltmeter
     reads at the platform's trigger pulses (the estimate with the smaller uncertainty is reported,
     the other beside it as a check), the azimuth Ψ = 360° − εN from it, compared with the gyrocompass
-    azimuth. The series are repeated for several speeds, introduced phase shifts (delays) and ДУС
-    noise levels; the harmonic fit reaches a given accuracy in far fewer turns.
+    azimuth. The series are repeated for several speeds, introduced phase shifts (delays) and noise
+    levels of the rate sensor (ДУС); the harmonic fit reaches a given accuracy in far fewer turns.
 instruments: [voltmeter_y, sa1, platform, dividing_head, quadrant, gyrocompass, dus_conditions]
 parameters:
   speeds_dps: {value: [3.0, 6.0], unit: deg/s, title: {ru: "Скорости платформы", en: "Platform speeds"}}
-  delays_s: {value: [0.0, 0.5], unit: s, title: {ru: "Вносимое запаздывание ДУС", en: "Introduced ДУС delay"}}
-  noise_levels_v: {value: [0.002, 0.01], unit: V, title: {ru: "Уровень шума ДУС", en: "ДУС noise level"}}
+  delays_s: {value: [0.0, 0.5], unit: s, title: {ru: "Вносимое запаздывание ДУС", en: "Introduced rate sensor (ДУС) delay"}}
+  noise_levels_v: {value: [0.002, 0.01], unit: V, title: {ru: "Уровень шума ДУС", en: "Rate sensor (ДУС) noise level"}}
   repeats: {value: 2, title: {ru: "Повторения", en: "Repeats"}}
   turns:
     value: 2
@@ -39,7 +39,7 @@ steps:
     kind: instruction
     text:
       ru: "Установите прибор на делительную головку осью OZ вертикально; зеркало платформы — в поле зрения гирокомпаса 1Г17."
-      en: "Mount the device on the dividing head with OZ vertical; the platform mirror in view of the 1Г17 gyrocompass."
+      en: "Mount the device on the dividing head with OZ vertical; the platform mirror in view of the gyrocompass (1Г17)."
   - id: spindle_vertical
     kind: set
     instrument: dividing_head
@@ -120,7 +120,7 @@ steps:
     args: {delay_s: 0, noise_v: 0}
     text:
       ru: "Снимите вносимые запаздывание и шум ДУС."
-      en: "Remove the introduced ДУС delay and noise."
+      en: "Remove the delay and noise introduced into the rate sensor (ДУС) signal."
   - id: sa1_safe
     kind: set
     instrument: sa1

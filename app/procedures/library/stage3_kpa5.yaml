@@ -18,10 +18,10 @@ description:
     The device is fixed on the KPA-5 stand, aligned to the level and to North with the quadrant and the
     gyrocompass. The accelerometers' voltages are converted with the device's latest passed stage-1
     calibration (each accelerometer's scale and zero). In each stand position (Ψ, Θ, Φ): SA1 to «a»,
-    read ЦВX and ЦВY, compute Θ and Φ; SA1 to
+    read the voltmeters X (ЦВX) and Y (ЦВY), compute Θ and Φ; SA1 to
     «ω», rotate the platform both ways, εN; compute Ψ and compare with the stand's settings. Ψ is
-    refused when the ДУС amplitude the series saw is below dus_signal_multiple × (hysteresis + noise),
-    or when the Earth-rate projection it shows (amplitude × the calibrated ДУС Y scale) is below the
+    refused when the rate sensor (ДУС) amplitude the series saw is below dus_signal_multiple × (hysteresis + noise),
+    or when the Earth-rate projection it shows (amplitude × the calibrated scale of its channel Y) is below the
     threshold or disagrees with the chosen root's by more than 20 %.
 instruments: [voltmeter_x, voltmeter_y, sa1, platform, stand]
 parameters:

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from app.figures import WIDTH_IN, style, to_svg
 from app.maths.uncertainty import Budget
@@ -290,35 +291,54 @@ def stage2(run: StageRun) -> Stage2:
     )
 
 
-def pairs_plot(stage: Stage2, labels: Labels) -> str | None:
-    """Each series' per-pair εN against the pair number, as the departure from the series' mean."""
-    series = [s for s in stage.series if len(s.per_pair_deg) >= 2]
+def series_plot(stage: Stage2, labels: Labels) -> str | None:
+    """Each series' azimuth error against the gyrocompass's reference (the zero line), in arcminutes
+    with its U (k = 2) as an error bar, by series number; a colour per condition, the tolerance as
+    dashed lines, the legend outside the data."""
+    series = [s for s in stage.series if s.error_deg is not None]
     if not series:
         return None
     with style():
-        figure = Figure(figsize=(WIDTH_IN, 2.6), layout="constrained")
+        figure = Figure(figsize=(WIDTH_IN, 2.7), layout="constrained")
         axes = figure.add_subplot()
+        by_condition: dict[tuple[object, ...], list[Series]] = {}
         for s in series:
-            mean = math.fsum(s.per_pair_deg) / len(s.per_pair_deg)
-            deviations_arcmin = [((v - mean + 180.0) % 360.0 - 180.0) * 60.0 for v in s.per_pair_deg]
+            by_condition.setdefault(s.condition, []).append(s)
+        for members in by_condition.values():
+            first = members[0]
             label = (
-                f"{format_number(s.speed_dps or 0, labels)} {labels.term('unit', 'deg/s')}, "
-                f"{format_number(s.delay_s or 0, labels)} {labels.term('unit', 's')}, "
-                f"{format_number(s.noise_v or 0, labels)} {labels.term('unit', 'V')}"
+                f"{format_number(first.speed_dps or 0, labels)} {labels.term('unit', 'deg/s')}, "
+                f"{format_number(first.delay_s or 0, labels)} {labels.term('unit', 's')}, "
+                f"{format_number(first.noise_v or 0, labels)} {labels.term('unit', 'V')}"
             )
-            axes.plot(
-                range(1, len(s.per_pair_deg) + 1),
-                deviations_arcmin,
+            axes.errorbar(
+                [s.index for s in members],
+                [(s.error_deg or 0.0) * 60.0 for s in members],
+                yerr=[(s.expanded_u_deg or 0.0) * 60.0 for s in members],
                 marker="o",
-                markersize=2.5,
-                linewidth=0.8,
-                label=label if s.repeat == 1 else None,
+                markersize=3,
+                linestyle="none",
+                capsize=2,
+                label=label,
             )
+        axes.axhline(0.0, color="#111", linewidth=0.9, label=labels.plot_reference)
+        tolerance = [s.high_deg for s in series if s.high_deg is not None]
+        if tolerance:
+            for sign in (1, -1):
+                axes.axhline(
+                    sign * max(tolerance) * 60.0,
+                    color="#c00000",
+                    linewidth=0.8,
+                    linestyle="--",
+                    label=labels.plot_tolerance if sign == 1 else None,
+                )
+        axes.xaxis.set_major_locator(MaxNLocator(integer=True))
+        axes.set_xlim(0.4, len(stage.series) + 0.6)
         decimal_comma(axes, labels)
-        axes.set_xlabel(labels.pair_number)
-        axes.set_ylabel("εN − εN̄, ′")
-        axes.set_title(labels.plot_pairs)
-        axes.legend(ncols=2, loc="upper right", frameon=False)
+        axes.set_xlabel(labels.series_number)
+        axes.set_ylabel(labels.plot_series_axis)
+        axes.set_title(labels.plot_series)
+        axes.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False, title=labels.plot_conditions)
     return to_svg(figure)
 
 
@@ -334,7 +354,7 @@ class Stage2Section(Section):
         return stage2(run)
 
     def plots(self, data: Stage2, labels: Labels) -> dict[str, str | None]:
-        return {"pairs": pairs_plot(data, labels)}
+        return {"series": series_plot(data, labels)}
 
     def budgets(self, data: Stage2, labels: Labels) -> list[tuple[Budget | None, str]]:
         return [

@@ -204,7 +204,7 @@ def errors_plot(stage: Stage3, labels: Labels) -> str | None:
         # fixed margins, not the constrained layout: its extra drawing pass was a third of the protocol's
         # plotting time, and these three panels always have the same labels
         figure = Figure(figsize=(WIDTH_IN, 5.6))
-        figure.subplots_adjust(left=0.09, right=0.985, top=0.95, bottom=0.07, hspace=0.12)
+        figure.subplots_adjust(left=0.09, right=0.76, top=0.95, bottom=0.07, hspace=0.12)
         panels = figure.subplots(3, 1, sharex=True)
         lines: dict[tuple[float, float], list[tuple[float, dict[str, float | None]]]] = {}
         for p in stage.positions:
@@ -226,7 +226,7 @@ def errors_plot(stage: Stage3, labels: Labels) -> str | None:
         panels[0].set_title(labels.plot_errors)
         panels[-1].set_xlabel("Ψ, °")
         panels[-1].set_xticks(sorted({p.nominal.get("psi", 0.0) for p in stage.positions}))
-        panels[0].legend(ncols=3, loc="upper right", frameon=False)
+        panels[0].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)  # outside the data
     return to_svg(figure)
 
 

@@ -1,0 +1,596 @@
+"""The catalogue of what an operator or a reader sees, in Russian and English: one home for the words
+of the bench (sensors, instruments, units, states, choices) and for every prompt, note and line the
+drivers, the engine and the terminal write.
+
+The console's pages (`app.web.i18n`) and the protocols (`app.reports.labels`) keep the texts of their
+own layer and take every shared word from here, so a state or a unit reads the same at the terminal,
+in the console and in a protocol. It lives at the bottom, beside the vocabulary (`drivers` may not
+import `app`), and imports nothing of the project: `tests/test_texts.py` checks that every word of the
+vocabulary has its entry here, and that no text of one language holds a word of the other's script.
+
+English texts name the instruments by their English names with the Russian designation beside them,
+in parentheses: a rate sensor (ДУС), a voltmeter X (ЦВX), the gyrocompass (1Г17).
+"""
+
+from __future__ import annotations
+
+import math
+import string
+from collections.abc import Mapping
+from typing import Literal
+
+Lang = Literal["ru", "en"]
+LANGS: tuple[Lang, ...] = ("ru", "en")
+DEFAULT_LANG: Lang = "ru"
+"""The language of a command that is told none and whose station says none."""
+
+TERMS: dict[str, dict[str, dict[str, str]]] = {
+    "sensor": {
+        "ru": {
+            "accel_x": "Акселерометр X",
+            "accel_y": "Акселерометр Y",
+            "dus_x": "ДУС, канал X",
+            "dus_y": "ДУС, канал Y",
+        },
+        "en": {
+            "accel_x": "Accelerometer X",
+            "accel_y": "Accelerometer Y",
+            "dus_x": "Rate sensor (ДУС), channel X",
+            "dus_y": "Rate sensor (ДУС), channel Y",
+        },
+    },
+    "axis": {
+        "ru": {
+            "accel_x": "ось акселерометра X",
+            "accel_y": "ось акселерометра Y",
+            "dus_x": "ось канала X ДУС",
+            "dus_y": "ось канала Y ДУС",
+        },
+        "en": {
+            "accel_x": "the accelerometer X axis",
+            "accel_y": "the accelerometer Y axis",
+            "dus_x": "the axis of the rate sensor's (ДУС) channel X",
+            "dus_y": "the axis of the rate sensor's (ДУС) channel Y",
+        },
+    },
+    "quantity": {
+        "ru": {"zero": "Смещение нуля", "scale": "Масштабный коэффициент"},
+        "en": {"zero": "Zero offset", "scale": "Scale factor"},
+    },
+    "pointing": {
+        "ru": {
+            "horizontal": "была горизонтальна",
+            "up": "была направлена вверх",
+            "down": "была направлена вниз",
+            "north": "была направлена на север",
+            "south": "была направлена на юг",
+            "east": "была направлена на восток",
+            "west": "была направлена на запад",
+        },
+        "en": {
+            "horizontal": "horizontal",
+            "up": "pointing up",
+            "down": "pointing down",
+            "north": "pointing north",
+            "south": "pointing south",
+            "east": "pointing east",
+            "west": "pointing west",
+        },
+    },
+    "spindle": {
+        "ru": {"vertical": "вертикально", "horizontal": "горизонтально"},
+        "en": {"vertical": "vertical", "horizontal": "horizontal"},
+    },
+    "subject": {
+        "ru": {"spindle": "шпиндель", "OZ": "ось OZ"},
+        "en": {"spindle": "the spindle", "OZ": "the OZ axis"},
+    },
+    "resistor": {
+        "ru": {
+            "ptna_x_zero": "ПТНА_X (нуль)",
+            "ptna_x_scale": "ПТНА_X (масштаб)",
+            "ptna_y_zero": "ПТНА_Y (нуль)",
+            "ptna_y_scale": "ПТНА_Y (масштаб)",
+            "updus_x": "УПДУС_X (нуль ДУС X)",
+            "updus_y": "УПДУС_Y (нуль ДУС Y)",
+            "ptnd_x": "ПТНД_X (масштаб ДУС X)",
+            "ptnd_y": "ПТНД_Y (масштаб ДУС Y)",
+        },
+        "en": {
+            "ptna_x_zero": "accelerometer X zero trim (ПТНА_X)",
+            "ptna_x_scale": "accelerometer X scale trim (ПТНА_X)",
+            "ptna_y_zero": "accelerometer Y zero trim (ПТНА_Y)",
+            "ptna_y_scale": "accelerometer Y scale trim (ПТНА_Y)",
+            "updus_x": "rate sensor X zero compensation (УПДУС_X)",
+            "updus_y": "rate sensor Y zero compensation (УПДУС_Y)",
+            "ptnd_x": "rate sensor X scale trim (ПТНД_X)",
+            "ptnd_y": "rate sensor Y scale trim (ПТНД_Y)",
+        },
+    },
+    "unit": {
+        "ru": {
+            "deg": "°",
+            "V": "В",
+            "V/(m/s²)": "В/(м/с²)",
+            "(°/h)/V": "(°/ч)/В",
+            "deg/s": "°/с",
+            "s": "с",
+            "m": "м",
+            "m/s²": "м/с²",
+            "arcmin": "′",
+            "arcsec": "″",
+            "turn": "об.",
+            "": "",
+        },
+        "en": {
+            "deg": "°",
+            "V": "V",
+            "V/(m/s²)": "V/(m/s²)",
+            "(°/h)/V": "(°/h)/V",
+            "deg/s": "°/s",
+            "s": "s",
+            "m": "m",
+            "m/s²": "m/s²",
+            "arcmin": "′",
+            "arcsec": "″",
+            "turn": "turns",
+            "": "",
+        },
+    },
+    "instrument": {
+        "ru": {
+            "voltmeter_x": "Цифровой вольтметр ЦВX",
+            "voltmeter_y": "Цифровой вольтметр ЦВY",
+            "sa1": "Переключатель SA1",
+            "platform": "Привод платформы",
+            "gyrocompass": "Гирокомпас 1Г17",
+            "stand": "Стенд КПА-5",
+            "quadrant": "Оптический квадрант",
+            "dividing_head": "Оптическая делительная головка",
+            "dus_conditions": "Задатчик условий сигнала ДУС",
+            "trims": "Подстроечные резисторы",
+        },
+        "en": {
+            "voltmeter_x": "Digital voltmeter X (ЦВX)",
+            "voltmeter_y": "Digital voltmeter Y (ЦВY)",
+            "sa1": "Switch SA1",
+            "platform": "Platform drive",
+            "gyrocompass": "Gyrocompass (1Г17)",
+            "stand": "KPA-5 stand",
+            "quadrant": "Optical quadrant",
+            "dividing_head": "Optical dividing head",
+            "dus_conditions": "Rate sensor (ДУС) signal conditions",
+            "trims": "Trim resistors",
+        },
+    },
+    "status": {
+        "ru": {
+            "running": "выполняется",
+            "pausing": "пауза запрошена",
+            "paused": "на паузе",
+            "aborting": "прерывается",
+            "stopping": "пульт останавливается",
+            "interrupted": "приостановлен",
+            "running_elsewhere": "выполняется в другом процессе",
+            "passed": "пройден",
+            "failed": "не пройден",
+            "aborted": "прерван",
+            "skipped": "пропущен",
+            "error": "ошибка",
+            "pending": "ожидает",
+        },
+        "en": {
+            "running": "running",
+            "pausing": "pause requested",
+            "paused": "paused",
+            "aborting": "aborting",
+            "stopping": "the console is stopping",
+            "interrupted": "interrupted",
+            "running_elsewhere": "running in another process",
+            "passed": "passed",
+            "failed": "failed",
+            "aborted": "aborted",
+            "skipped": "skipped",
+            "error": "error",
+            "pending": "pending",
+        },
+    },
+    "verdict": {
+        "ru": {"pass": "годен", "fail": "не годен"},
+        "en": {"pass": "pass", "fail": "fail"},
+    },
+    "log": {
+        "ru": {
+            "warning": "предупреждение",
+            "note": "примечание",
+            "retry": "повтор",
+            "skip": "пропуск",
+            "pause": "пауза",
+            "interrupt": "прерывание",
+            "resume": "продолжение",
+            "abort": "прерывание",
+            "error": "ошибка",
+        },
+        "en": {
+            "warning": "warning",
+            "note": "note",
+            "retry": "retry",
+            "skip": "skip",
+            "pause": "pause",
+            "interrupt": "interruption",
+            "resume": "resume",
+            "abort": "abort",
+            "error": "error",
+        },
+    },
+    "choice": {
+        "ru": {
+            "next": "Перейти к следующему шагу",
+            "retry": "Повторить этот шаг",
+            "skip": "Пропустить шаг, указав причину",
+            "abort": "Прервать прогон",
+        },
+        "en": {
+            "next": "Go on to the next step",
+            "retry": "Repeat this step",
+            "skip": "Skip this step, giving a reason",
+            "abort": "Abort the run",
+        },
+    },
+    "direction": {
+        "ru": {"fwd": "вперёд", "rev": "назад"},
+        "en": {"fwd": "forward", "rev": "back"},
+    },
+    "sa1": {
+        "ru": {"a": "«a» (акселерометры)", "omega": "«ω» (ДУС)"},
+        "en": {"a": "«a» (accelerometers)", "omega": "«ω» (rate sensor, ДУС)"},
+    },
+    "check": {
+        "ru": {
+            "verticality": "отклонение от вертикали",
+            "error_deg": "погрешность азимута",
+            "psi_error_deg": "Ψ",
+            "theta_error_deg": "Θ",
+            "phi_error_deg": "Φ",
+            "scale_error": "отклонение масштаба от номинала",
+            "zero_error_v": "остаточный нуль",
+        },
+        "en": {
+            "verticality": "deviation from the vertical",
+            "error_deg": "azimuth error",
+            "psi_error_deg": "Ψ",
+            "theta_error_deg": "Θ",
+            "phi_error_deg": "Φ",
+            "scale_error": "scale's deviation from nominal",
+            "zero_error_v": "residual zero",
+        },
+    },
+    "angle_part": {
+        "ru": {"degrees": "градусы", "minutes": "минуты", "seconds": "секунды"},
+        "en": {"degrees": "degrees", "minutes": "minutes", "seconds": "seconds"},
+    },
+}
+"""Kind → language → key → the word: the closed vocabularies."""
+
+TEXTS: dict[str, dict[str, str]] = {
+    # the answers a dialogue operator refuses (drivers.operator)
+    "answer.not_number": {"ru": "«{answer}» — не число", "en": "“{answer}” is not a number"},
+    "answer.not_finite": {"ru": "«{answer}» — не конечное число", "en": "“{answer}” is not a finite number"},
+    "answer.below": {"ru": "{value} меньше нижнего предела {limit}", "en": "{value} is below the lower limit {limit}"},
+    "answer.above": {"ru": "{value} больше верхнего предела {limit}", "en": "{value} is above the upper limit {limit}"},
+    "answer.not_yes_no": {
+        "ru": "«{answer}»: ответьте д (да) или н (нет)",
+        "en": "“{answer}”: answer y (yes) or n (no)",
+    },
+    "answer.not_choice": {
+        "ru": "«{answer}» нет среди вариантов: {choices}",
+        "en": "“{answer}” is not one of the choices: {choices}",
+    },
+    "answer.wrong_type": {
+        "ru": "«{answer}» — не ответ на этот вопрос",
+        "en": "“{answer}” is not an answer to this question",
+    },
+    "answer.try_again": {"ru": "повторите ввод", "en": "try again"},
+    "answer.confirm_hint": {"ru": "[Enter = да, н = нет]", "en": "[Enter = yes, n = no]"},
+    "answer.angle_hint": {"ru": "° ′ ″ или десятичные градусы", "en": "° ′ ″ or decimal degrees"},
+    "answer.choice_hint": {"ru": "номер или слово", "en": "a number or a word"},
+    "answer.eof": {
+        "ru": "ввод закончился в ожидании ответа на «{prompt}»",
+        "en": "input ended while waiting for an answer to “{prompt}”",
+    },
+    "answer.exhausted": {
+        "ru": "у сценария оператора не осталось ответа на «{prompt}»",
+        "en": "the scripted operator has no answer left for “{prompt}”",
+    },
+    "answer.attempts": {
+        "ru": "нет верного ответа на «{prompt}» за {attempts} попыток",
+        "en": "no valid answer to “{prompt}” after {attempts} attempts",
+    },
+    "answer.angle": {"ru": "«{answer}» — не угол: {detail}", "en": "“{answer}” is not an angle: {detail}"},
+    "angle.empty": {"ru": "пустой ввод", "en": "the angle is empty"},
+    "angle.unreadable": {
+        "ru": "не удаётся прочитать «{rest}» (введите десятичные градусы или градусы ° минуты ′ секунды ″)",
+        "en": "cannot read “{rest}” (use decimal degrees or degrees ° minutes ′ seconds ″)",
+    },
+    "angle.order": {
+        "ru": "части должны идти в порядке градусы, минуты, секунды, каждая не более одного раза",
+        "en": "the parts must be degrees, minutes, seconds in that order, each at most once",
+    },
+    "angle.fraction": {
+        "ru": "дробной может быть только последняя часть, а не {part} ({value})",
+        "en": "only the last part may have a fraction, not the {part} ({value})",
+    },
+    "angle.range": {"ru": "{part} должны быть в [0, 60), а не {value}", "en": "{part} must be in [0, 60), not {value}"},
+    "angle.no_number": {"ru": "в записи нет числа", "en": "there is no number in it"},
+    "reading.ok": {"ru": "НОРМА", "en": "OK"},
+    "reading.low": {"ru": "НИЖЕ", "en": "LOW"},
+    "reading.high": {"ru": "ВЫШЕ", "en": "HIGH"},
+    # the instruments read and set by hand (drivers.manual)
+    "manual.azimuth": {
+        "ru": "Наведите гирокомпас 1Г17 на зеркало платформы и введите азимут",
+        "en": "Sight the platform mirror with the gyrocompass (1Г17) and enter its azimuth",
+    },
+    "manual.stand_set": {
+        "ru": "Установите стенд КПА-5 в Ψ = {psi}, Θ = {theta}, Φ = {phi}. "
+        "Установлено точно? (нет — ввести отсчёты по нониусам)",
+        "en": "Set the KPA-5 stand to Ψ = {psi}, Θ = {theta}, Φ = {phi}. "
+        "Is it set exactly? (no: enter the vernier readings)",
+    },
+    "manual.stand_read": {
+        "ru": "Стенд КПА-5: отсчёт по нониусу {angle}",
+        "en": "KPA-5 stand: vernier reading of {angle}",
+    },
+    "manual.stand_far": {
+        "ru": "Отсчёт {angle} = {read} отличается от заданного {set} на {difference}, "
+        "больше пяти цен деления нониуса ({limit}). Отсчёт верен? (нет — ввести снова)",
+        "en": "The reading {angle} = {read} differs from the setting {set} by {difference}, more than five "
+        "times the vernier's accuracy ({limit}). Is the reading right? (no: enter it again)",
+    },
+    "manual.stand_deviation": {
+        "ru": "{angle}: отсчёт по нониусу {read} отличается от заданного {set} на {difference} "
+        "(больше {limit}); оператор подтвердил отсчёт",
+        "en": "{angle}: the vernier reading {read} differs from the setting {set} by {difference} "
+        "(more than {limit}); the operator confirmed the reading",
+    },
+    "manual.quadrant": {"ru": "Введите отсчёт оптического квадранта", "en": "Enter the optical quadrant reading"},
+    "manual.quadrant_of": {
+        "ru": "Введите отсчёт оптического квадранта: {subject}",
+        "en": "Enter the optical quadrant reading of {subject}",
+    },
+    "manual.spindle": {
+        "ru": "Установите шпиндель делительной головки {orientation} (проверьте оптическим квадрантом)",
+        "en": "Set the dividing head's spindle {orientation} (check it with the optical quadrant)",
+    },
+    "manual.head_set": {
+        "ru": "Поверните делительную головку на {angle}. Установлено точно? (нет — ввести отсчёт)",
+        "en": "Turn the dividing head to {angle}. Is it set exactly? (no: enter the reading)",
+    },
+    "manual.head_read": {"ru": "Отсчёт делительной головки", "en": "Dividing head reading"},
+    "manual.mount": {
+        "ru": "Установите прибор на делительной головке так, чтобы {axis} {pointing}",
+        "en": "Mount the device on the dividing head with {axis} {pointing}",
+    },
+    "manual.conditions_set": {
+        "ru": "Задайте условия сигнала ДУС: задержка {delay}, шум {noise}. Задано точно? (нет — ввести заданные значения)",
+        "en": "Set the rate sensor (ДУС) signal conditions: delay {delay}, noise {noise}. "
+        "Set as given? (no: enter the values set)",
+    },
+    "manual.delay": {
+        "ru": "Введённая задержка сигнала ДУС",
+        "en": "Delay introduced into the rate sensor (ДУС) signal",
+    },
+    "manual.noise": {
+        "ru": "Введённый уровень шума сигнала ДУС",
+        "en": "Noise level introduced into the rate sensor (ДУС) signal",
+    },
+    "manual.trim": {
+        "ru": "Подстройте {resistor}: показание {value}, {direction}; цель {target}",
+        "en": "Trim the {resistor}: the reading is {value}, {direction}; the target is {target}",
+    },
+    "manual.raise": {"ru": "увеличьте", "en": "raise it"},
+    "manual.lower": {"ru": "уменьшите", "en": "lower it"},
+    "manual.hold": {"ru": "сохраните", "en": "keep it"},
+    "manual.trimmed": {
+        "ru": "{resistor} подстроен? (Enter — измерить снова)",
+        "en": "Is the {resistor} trimmed? (Enter to read again)",
+    },
+    "manual.declined": {"ru": "оператор не подтвердил: {prompt}", "en": "the operator did not confirm: {prompt}"},
+    # the simulator's instruments, where a person at `--sim` has no screwdriver (drivers.sim.control)
+    "sim.conditions": {
+        "ru": "На имитаторе заданы условия сигнала ДУС: задержка {delay}, шум {noise}",
+        "en": "Rate sensor (ДУС) signal conditions set on the simulator: delay {delay}, noise {noise}",
+    },
+    "sim.trim_reading": {
+        "ru": "{resistor}: показание {value}, цель {target}",
+        "en": "{resistor}: the reading is {value}, the target {target}",
+    },
+    "sim.trim_turns": {
+        "ru": "На сколько оборотов повернуть {resistor}? (+ увеличивает; один оборот {effect})",
+        "en": "How many turns of the {resistor}? (+ raises; one turn {effect})",
+    },
+    "sim.zero_effect": {"ru": "сдвигает нуль на {volts}", "en": "moves the zero by {volts}"},
+    "sim.scale_effect": {"ru": "меняет масштаб на {percent} %", "en": "changes the scale by {percent} %"},
+    "sim.turned": {
+        "ru": "{resistor}: повёрнут на {turns} об., положение {position} об.",
+        "en": "{resistor}: turned by {turns} turns to {position} turns",
+    },
+    # the engine's questions and what it writes into the record (app.engine, app.steps), in the run's language
+    "engine.paused": {
+        "ru": "Шаг «{step}»: {note}. Что дальше?",
+        "en": "Step “{step}”: {note}. What next?",
+    },
+    "engine.on_error": {
+        "ru": "Шаг «{step}» не выполнен из-за ошибки: {error}. Что дальше?",
+        "en": "Step “{step}” stopped on an error: {error}. What next?",
+    },
+    "engine.on_fail": {
+        "ru": "Шаг «{step}» не пройден: {why}. Что дальше?",
+        "en": "Step “{step}” failed: {why}. What next?",
+    },
+    "engine.skip_reason": {
+        "ru": "Шаг «{step}»: причина пропуска",
+        "en": "Step “{step}”: the reason for skipping it",
+    },
+    "engine.pause_note": {"ru": "приостановлен оператором", "en": "paused by the operator"},
+    "engine.abort_note": {"ru": "прерван оператором", "en": "aborted by the operator"},
+    "engine.ctrl_c": {"ru": "прерван с терминала (Ctrl-C)", "en": "interrupted at the terminal (Ctrl-C)"},
+    "engine.no_answer": {"ru": "оператор не ответил: {detail}", "en": "the operator gave no answer: {detail}"},
+    "engine.step_failed": {"ru": "шаг не пройден", "en": "the step failed"},
+    "engine.chose": {"ru": "{path}: оператор выбрал «{choice}»", "en": "{path}: the operator chose “{choice}”"},
+    "engine.retried": {"ru": "{path}: повтор после: {why}", "en": "{path}: retried after: {why}"},
+    "engine.paused_log": {"ru": "{path}: {note}", "en": "{path}: {note}"},
+    "engine.aborted_after": {"ru": "{path}: {note}, затем прерван", "en": "{path}: {note}, then aborted"},
+    "engine.aborted_error": {
+        "ru": "{path}: прерван после ошибки: {error}",
+        "en": "{path}: aborted after an error: {error}",
+    },
+    "engine.aborted_fail": {
+        "ru": "{path}: прерван после отказа: {why}",
+        "en": "{path}: aborted after a failure: {why}",
+    },
+    "engine.aborted_check": {
+        "ru": "{path}: проверка не пройдена, и методика велит остановиться",
+        "en": "{path}: the check failed and the procedure says to stop",
+    },
+    "engine.not_confirmed": {"ru": "оператор не подтвердил", "en": "the operator did not confirm"},
+    "engine.not_trimmed": {
+        "ru": "не в допуске после подстроек: {tries}",
+        "en": "not within limits after {tries} trims",
+    },
+    "engine.included_ended": {"ru": "вложенный прогон: {status}", "en": "the included run ended {status}"},
+    "engine.included_aborted": {
+        "ru": "{path}: вложенный прогон прерван",
+        "en": "{path}: the included procedure was aborted",
+    },
+    "engine.overdue": {
+        "ru": "{instrument}: срок поверки истёк {date}",
+        "en": "{instrument}: its calibration was due on {date} and has passed",
+    },
+    "engine.warning": {"ru": "ВНИМАНИЕ: {warning}", "en": "WARNING: {warning}"},
+    # the terminal's view of a run (app.cli.progress)
+    "terminal.series": {
+        "ru": "    серия {direction}: {travel} из {target}, ε = {angle}, срабатываний: {trips}{left}",
+        "en": "    series {direction}: {travel} of {target}, ε = {angle}, {trips} trips{left}",
+    },
+    "terminal.series_left": {"ru": ", осталось {seconds}", "en": ", {seconds} to go"},
+    "terminal.finished": {"ru": "прогон {run_id}: {status}", "en": "run {run_id}: {status}"},
+    # the demo's summary (app.cli.demo)
+    "summary.operator": {"ru": "Имитатор оператора", "en": "Simulated operator"},
+    "summary.run": {"ru": "прогон", "en": "run"},
+    "summary.stage": {"ru": "этап", "en": "stage"},
+    "summary.status": {"ru": "итог", "en": "status"},
+    "summary.steps_passed": {"ru": "шагов пройдено", "en": "steps passed"},
+    "summary.steps": {"ru": "{passed} из {total}", "en": "{passed} of {total}"},
+    "summary.calibrated": {
+        "ru": "откалибровано и подстроено датчиков: {sensors}",
+        "en": "{sensors} sensors calibrated and trimmed",
+    },
+    "summary.largest": {"ru": "{what} {value} (допуск ±{tolerance})", "en": "{what} {value} (tolerance ±{tolerance})"},
+    "summary.errors": {"ru": "наибольшие |значения|: {errors}", "en": "the largest |values|: {errors}"},
+    "summary.checks": {
+        "ru": "в допуске {passed} из {total} проверок",
+        "en": "{passed} of {total} checks within their limits",
+    },
+}
+"""Key → language → the text, with ``{name}`` for the values `text` fills in."""
+
+DIGITS: dict[str, int] = {
+    "deg": 4,
+    "V": 5,
+    "V/(m/s²)": 6,
+    "(°/h)/V": 3,
+    "deg/s": 2,
+    "s": 3,
+    "m": 1,
+    "m/s²": 5,
+    "arcmin": 2,
+    "arcsec": 1,
+    "turn": 0,
+    "": 4,
+}
+"""Decimals printed per unit, from the instruments' resolution: 0.0001° is 0.36″ (the gyrocompass reads to
+10″, the verniers to 3′), 10 µV is the voltmeters' last useful digit on the 10 V range, a scale factor
+to 10 µV per m/s², a rate-sensor scale to 0.001 (°/h)/V, a speed to 0.01 °/s, a time to the millisecond."""
+
+
+_ALIASES = {"°": "deg", "′": "arcmin", "″": "arcsec"}
+"""The symbols a driver's question gives for the units of `DIGITS`."""
+
+
+def _check_complete() -> None:
+    """Both languages of every table, with the same keys and the same ``{values}``: checked at import,
+    so a text missing in one language is a failure at start-up, not a hole in a prompt."""
+    for kind, table in TERMS.items():
+        if set(table) != set(LANGS) or set(table["ru"]) != set(table["en"]):
+            raise AssertionError(
+                f"the terms '{kind}' differ between ru and en: {sorted(set(table['ru']) ^ set(table['en']))}"
+            )
+    for key, variants in TEXTS.items():
+        if set(variants) != set(LANGS):
+            raise AssertionError(f"the text '{key}' is not in both languages")
+        fields = [{name for _, name, _, _ in string.Formatter().parse(variants[lang]) if name} for lang in LANGS]
+        if fields[0] != fields[1]:
+            raise AssertionError(f"the text '{key}' has different values in ru and en: {sorted(fields[0] ^ fields[1])}")
+
+
+_check_complete()
+
+
+def language(lang: str | None) -> Lang:
+    """``lang`` if it is one of the two, else the default (Russian)."""
+    return "en" if lang == "en" else "ru" if lang == "ru" else DEFAULT_LANG
+
+
+def text(key: str, lang: str, **values: object) -> str:
+    """The text ``key`` in ``lang`` with ``values`` filled in."""
+    return TEXTS[key][language(lang)].format(**values)
+
+
+def term(kind: str, key: str | None, lang: str) -> str:
+    """The word for ``key`` of a closed vocabulary; the key itself where the vocabulary lacks it (a
+    custom procedure's unit, say), a dash for none."""
+    if key is None:
+        return "—"
+    return TERMS[kind][language(lang)].get(key, key)
+
+
+def terms(kind: str, lang: str) -> Mapping[str, str]:
+    return TERMS[kind][language(lang)]
+
+
+def decimal(value: float, digits: int, lang: str) -> str:
+    """``value`` with ``digits`` decimals, a decimal comma in Russian, never ``-0``."""
+    shown = f"{value:.{digits}f}"
+    if shown.startswith("-") and float(shown) == 0.0:
+        shown = shown[1:]
+    return shown.replace(".", ",") if language(lang) == "ru" else shown
+
+
+def number(value: float | int | None, unit: str, lang: str) -> str:
+    """A value as every display prints it: the decimals of its unit (`DIGITS`), a dash for none."""
+    if value is None:
+        return "—"
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    return decimal(float(value), DIGITS.get(_ALIASES.get(unit, unit), 4), lang)
+
+
+def quantity(value: float | int | None, unit: str, lang: str, space: str = " ") -> str:
+    """A value with its unit, joined by ``space`` (a page gives a no-break space, so a unit never
+    wraps onto a line of its own); the degree and its minutes and seconds follow the number closely."""
+    shown = number(value, unit, lang)
+    symbol = term("unit", unit, lang)
+    if not symbol or value is None:
+        return shown
+    return f"{shown}{symbol}" if symbol in ("°", "′", "″") else f"{shown}{space}{symbol}"
+
+
+def limits(low: float | None, high: float | None, unit: str, lang: str) -> str:
+    """``low … high unit``, an open side as ≥ or ≤; empty without limits."""
+    if low is None and high is None:
+        return ""
+    if low is None:
+        return f"≤ {quantity(high, unit, lang)}"
+    if high is None:
+        return f"≥ {quantity(low, unit, lang)}"
+    return f"{number(low, unit, lang)} … {quantity(high, unit, lang)}"

@@ -1,0 +1,178 @@
+"""Every text an operator or a reader sees, in both languages, and none in the other's script.
+
+Walked: the catalogue (`drivers.texts`: the bench's words, the drivers', the engine's and the
+terminal's texts), the console's (`app.web.i18n`), the protocol's (`app.reports.labels`) and the
+study's, every text of the shipped procedures, and every prompt the hand-read and simulated
+instruments compose, in each language, with each of their words. A Russian text may hold Latin
+letters only as designations (axis letters, SA1, ISO/IEC, PDF, a command), an English one Cyrillic
+only as the Russian designation in parentheses after the English name: a rate sensor (ДУС).
+"""
+
+from __future__ import annotations
+
+import re
+import string
+from collections.abc import Iterator
+
+import pytest
+
+from app.procedures.loader import load
+from app.procedures.model import Procedure, Text
+from app.procedures.shipped import PROCEDURES_DIR
+from app.reports import labels
+from app.study import labels as study_labels
+from app.web import i18n
+from drivers import texts
+from drivers.manual import (
+    ManualConditions,
+    ManualDividingHead,
+    ManualGyrocompass,
+    ManualQuadrant,
+    ManualStand,
+    ManualTrims,
+)
+from drivers.operator import Question, ScriptedOperator, TerminalOperator
+from drivers.vocabulary import INSTRUMENTS, POINTINGS, QUANTITIES, RESISTORS, SENSORS, SPINDLES
+
+LATIN_WORD = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
+CYRILLIC_WORD = re.compile(r"[0-9]*[А-Яа-яЁё][А-Яа-яЁё0-9_XY]*")
+UNITS_IN_LATIN = set("Vshm")
+"""Single letters that are English unit symbols (В, с, ч, м in Russian): refused in a Russian text."""
+LATIN_IN_RUSSIAN = {
+    # designations and symbols that are Latin in Russian too
+    "OX", "OY", "OZ", "SA1", "K_a", "g0", "sin", "Guide",
+    # standards, formats and the commands a text names
+    "ISO", "IEC", "GUM", "WGS", "PDF", "HTML", "PAdES", "CMS", "SHA", "p7s", "YAML", "CSV", "A", "B",
+    "npo", "report", "verify", "users", "add", "Enter", "Ctrl", "C", "HP", "rev",
+}  # fmt: skip
+DESIGNATIONS = {"ДУС", "ЦВX", "ЦВY", "1Г17", "НПО", "ПТНА", "УПДУС", "ПТНД"} | {
+    f"{name}_{axis}" for name in ("ПТНА", "УПДУС", "ПТНД") for axis in "XY"
+}
+
+
+def foreign(text: str, lang: str) -> list[str]:
+    """The words of ``text`` in the other language's script (markup and ``{values}`` left out)."""
+    text = re.sub(r"<[^>]+>", " ", text)
+    if lang == "ru":
+        return [
+            word
+            for word in LATIN_WORD.findall(text)
+            if word not in LATIN_IN_RUSSIAN and not (len(word) == 1 and word not in UNITS_IN_LATIN)
+        ]
+    outside = re.sub(r"\([^()]*\)", " ", text)
+    inside = " ".join(re.findall(r"\(([^()]*)\)", text))
+    return CYRILLIC_WORD.findall(outside) + [w for w in CYRILLIC_WORD.findall(inside) if w not in DESIGNATIONS]
+
+
+def filled(template: str) -> str:
+    """A text with each ``{value}`` given a number, as it is shown."""
+    names = {name for _, name, _, _ in string.Formatter().parse(template) if name}
+    return template.format(**dict.fromkeys(names, "1"))
+
+
+def shipped() -> list[Procedure]:
+    return [load(path) for path in sorted(PROCEDURES_DIR.glob("*.yaml"))]
+
+
+def procedure_texts(procedure: Procedure) -> Iterator[tuple[str, Text]]:
+    for name in ("title", "description"):
+        if getattr(procedure, name, None) is not None:
+            yield f"{procedure.id}.{name}", getattr(procedure, name)
+    for name, parameter in procedure.parameters.items():
+        if parameter.title is not None:
+            yield f"{procedure.id}.parameters.{name}", parameter.title
+    for step in procedure.walk():
+        if step.title is not None:
+            yield f"{procedure.id}.{step.id}.title", step.title
+        for key, value in step.spec.items():
+            if isinstance(value, Text):
+                yield f"{procedure.id}.{step.id}.{key}", value
+
+
+def prompts(lang: str) -> list[str]:
+    """What the hand-read instruments ask and show, with every word of their vocabularies, and the
+    engine's choices as the terminal lists them."""
+    said = ScriptedOperator(lambda question: True if question.kind == "confirm" else "0", lang=lang)
+    ManualGyrocompass("gyrocompass", said, lang=lang).read_azimuth_deg()
+    stand = ScriptedOperator(["n", "30", "y", "0", "0"], lang=lang)
+    ManualStand("stand", stand, lang=lang).set_position(0, 0, 0)
+    declined = ScriptedOperator(["n", "0", "n", "0", "0"], lang=lang)
+    ManualDividingHead("dividing_head", declined, lang=lang).set_angle(0)
+    ManualConditions("dus_conditions", declined, lang=lang).apply(delay_s=0.1, noise_v=0.01)
+    for subject in (None, "spindle", "OZ"):
+        ManualQuadrant("quadrant", said, lang=lang).read_angle_deg(subject)
+    head = ManualDividingHead("dividing_head", said, lang=lang)
+    for spindle in SPINDLES:
+        head.set_spindle(spindle)
+    for sensor in SENSORS:
+        for pointing in POINTINGS:
+            head.mount(sensor, pointing)
+    for resistor in RESISTORS:
+        ManualTrims("trims", said, lang=lang).trim(resistor, 0.5, 0.0, 0.1, "V")
+    choices = TerminalOperator(lang=lang)._prompt_text(
+        Question("choice", "?", choices=("next", "retry", "skip", "abort"))
+    )
+    return [entry.prompt for entry in said.transcript + stand.transcript + declined.transcript] + [choices]
+
+
+def every_text(lang: str) -> Iterator[tuple[str, str]]:
+    for kind, table in texts.TERMS.items():
+        for key, word in table[lang].items():
+            yield f"term {kind}.{key}", word
+    for key, variants in texts.TEXTS.items():
+        yield f"text {key}", filled(variants[lang])
+    for key, variants in i18n.TEXTS.items():
+        yield f"console {key}", filled(variants[lang])
+    for key in labels.Labels(lang):
+        yield f"protocol {key}", str(labels.Labels(lang)[key])
+    for kind, table in labels._TERMS.items():
+        for key, word in table[lang].items():
+            yield f"protocol term {kind}.{key}", word
+    for key, variants in study_labels._TEXT.items():
+        yield f"study {key}", variants[lang]
+    for procedure in shipped():
+        for where, text in procedure_texts(procedure):
+            yield f"procedure {where}", filled(text.get(lang))
+    for number, prompt in enumerate(prompts(lang)):
+        yield f"prompt {number}", prompt
+
+
+@pytest.mark.parametrize("lang", texts.LANGS)
+def test_no_text_holds_a_word_of_the_other_script(lang: str) -> None:
+    wrong = {where: words for where, text in every_text(lang) if (words := foreign(text, lang))}
+    assert not wrong, f"{len(wrong)} {lang} texts with words of the other script: {wrong}"
+
+
+def test_the_check_finds_a_text_of_the_other_script() -> None:
+    assert foreign("пройден: 61, passed", "ru") == ["passed"]
+    assert foreign("10 V", "ru") == ["V"]
+    assert foreign("ось X, SA1 в «a»", "ru") == []
+    assert foreign("масштаб ДУС 10 (°/ч)/В", "ru") == []
+    assert foreign("ДУС channel X", "en") == ["ДУС"]
+    assert foreign("rate sensor (ДУС), channel X", "en") == []
+    assert foreign("voltmeter (вольтметр)", "en") == ["вольтметр"]
+
+
+def test_every_word_of_the_vocabulary_has_its_text() -> None:
+    for kind, names in (
+        ("sensor", SENSORS),
+        ("axis", SENSORS),
+        ("quantity", QUANTITIES),
+        ("pointing", POINTINGS),
+        ("spindle", SPINDLES),
+        ("resistor", RESISTORS),
+        ("instrument", INSTRUMENTS),
+    ):
+        for lang in texts.LANGS:
+            missing = set(names) - set(texts.TERMS[kind][lang])
+            assert not missing, (kind, lang, missing)
+
+
+def test_every_state_and_unit_of_the_record_has_its_words() -> None:
+    from app.storage.store import RUN_STATUSES
+
+    steps = ("pending", "running", "passed", "failed", "skipped", "aborted", "error")
+    for lang in texts.LANGS:
+        assert set(RUN_STATUSES) | set(steps) <= set(texts.TERMS["status"][lang])
+        units = {parameter.unit for p in shipped() for parameter in p.parameters.values() if parameter.unit}
+        assert units <= set(texts.TERMS["unit"][lang]), units - set(texts.TERMS["unit"][lang])
