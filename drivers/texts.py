@@ -265,6 +265,54 @@ TERMS: dict[str, dict[str, dict[str, str]]] = {
             "zero_error_v": "residual zero",
         },
     },
+    "variable": {
+        "ru": {
+            "psi_deg": "Ψ",
+            "theta_deg": "Θ",
+            "phi_deg": "Φ",
+            "speed_dps": "скорость",
+            "delay_s": "запаздывание",
+            "noise_v": "шум",
+            "turns_each_way": "оборотов в каждую сторону",
+            "repeat": "повторение",
+        },
+        "en": {
+            "psi_deg": "Ψ",
+            "theta_deg": "Θ",
+            "phi_deg": "Φ",
+            "speed_dps": "speed",
+            "delay_s": "delay",
+            "noise_v": "noise",
+            "turns_each_way": "turns each way",
+            "repeat": "repeat",
+        },
+    },
+    "kind": {
+        "ru": {
+            "instruction": "указание",
+            "set": "установка",
+            "entry": "ввод",
+            "measure": "измерение",
+            "adjust": "подстройка",
+            "compute": "расчёт",
+            "check": "проверка",
+            "series": "серия",
+            "loop": "цикл",
+            "procedure": "методика",
+        },
+        "en": {
+            "instruction": "instruction",
+            "set": "setting",
+            "entry": "entry",
+            "measure": "measurement",
+            "adjust": "trim",
+            "compute": "computation",
+            "check": "check",
+            "series": "series",
+            "loop": "loop",
+            "procedure": "procedure",
+        },
+    },
     "angle_part": {
         "ru": {"degrees": "градусы", "minutes": "минуты", "seconds": "секунды"},
         "en": {"degrees": "degrees", "minutes": "minutes", "seconds": "seconds"},
@@ -342,7 +390,7 @@ TEXTS: dict[str, dict[str, str]] = {
     },
     "manual.stand_far": {
         "ru": "Отсчёт {angle} = {read} отличается от заданного {set} на {difference}, "
-        "больше пяти цен деления нониуса ({limit}). Отсчёт верен? (нет — ввести снова)",
+        "больше пятикратной погрешности нониуса ({limit}). Отсчёт верен? (нет — ввести снова)",
         "en": "The reading {angle} = {read} differs from the setting {set} by {difference}, more than five "
         "times the vernier's accuracy ({limit}). Is the reading right? (no: enter it again)",
     },
@@ -467,6 +515,34 @@ TEXTS: dict[str, dict[str, str]] = {
         "en": "{instrument}: its calibration was due on {date} and has passed",
     },
     "engine.warning": {"ru": "ВНИМАНИЕ: {warning}", "en": "WARNING: {warning}"},
+    # why a series' harmonic fit gave no εN (app.steps.series, app.maths.harmonic)
+    "harmonic.failed": {"ru": "гармонический МНК не дал εN: {detail}", "en": "the harmonic fit gave no εN: {detail}"},
+    "harmonic.too_few": {
+        "ru": "в направлении «{direction}» отсчётов {samples}, нужно не меньше {needed}",
+        "en": "direction {direction} has {samples} samples, the fit needs at least {needed}",
+    },
+    "harmonic.coverage": {
+        "ru": "в направлении «{direction}» отсчёты покрывают слишком малую часть оборота",
+        "en": "direction {direction}: the samples cover too little of a turn",
+    },
+    "harmonic.no_harmonic": {
+        "ru": "в направлении «{direction}» у сигнала нет первой гармоники",
+        "en": "direction {direction}: the signal has no first harmonic",
+    },
+    "harmonic.noise": {
+        "ru": "в направлении «{direction}» амплитуда {amplitude_v} меньше трёх её неопределённостей ({u_amplitude_v}): "
+        "сигнал теряется в шуме",
+        "en": "direction {direction}: the amplitude {amplitude_v} is within three of its uncertainties "
+        "({u_amplitude_v}): the signal is lost in the noise",
+    },
+    "harmonic.voltmeter_failed": {
+        "ru": "вольтметр, снимавший сигнал ДУС, отказал: {error}",
+        "en": "the sampling voltmeter failed: {error}",
+    },
+    "sampling.too_few_pulses": {
+        "ru": "привод дал {pulses} импульсов ({direction}), меньше {count}, которых ждал вольтметр",
+        "en": "the drive pulsed {pulses} times ({direction}), fewer than the {count} the voltmeter waited for",
+    },
     # the terminal's view of a run (app.cli.progress)
     "terminal.series": {
         "ru": "    серия {direction}: {travel} из {target}, ε = {angle}, срабатываний: {trips}{left}",
@@ -475,6 +551,39 @@ TEXTS: dict[str, dict[str, str]] = {
     "terminal.series_left": {"ru": ", осталось {seconds}", "en": ", {seconds} to go"},
     "terminal.finished": {"ru": "прогон {run_id}: {status}", "en": "run {run_id}: {status}"},
     # the demo's summary (app.cli.demo)
+    # what the demo and npo report issued (app.reports.issuing)
+    "issued.what": {
+        "ru": "{path}: {designation} ({protocol_lang}, {format})",
+        "en": "{path}: {designation} ({protocol_lang}, {format})",
+    },
+    "issued.unchanged": {
+        "ru": ", подлинник, выпущенный {issued} ({by}), без изменений",
+        "en": ", the file of record issued {issued} by {by}, unchanged",
+    },
+    "issued.new": {"ru": " выпущен {issued} ({by})", "en": " issued {issued} by {by}"},
+    "issued.amendment": {
+        "ru": ", изменение взамен {replaces} (содержание изменилось)",
+        "en": ", an amendment replacing {replaces} (the content changed)",
+    },
+    "issued.unsigned": {
+        "ru": "; НЕ ПОДПИСАН: при выпуске ключ подписи не был задан (docs/protocols.md)",
+        "en": "; UNSIGNED: no signing key was configured at its issue (docs/protocols.md)",
+    },
+    "issued.signed_cms": {
+        "ru": "; подписан «{signer}» (откреплённая подпись CMS: {signature})",
+        "en": "; signed by «{signer}» (detached CMS: {signature})",
+    },
+    "issued.signed_pades": {"ru": "; подписан «{signer}» (PAdES)", "en": "; signed by «{signer}» (PAdES)"},
+    # the demo's own lines (app.cli.demo)
+    "demo.started": {
+        "ru": "кампания, прогон {run}, на имитаторе: этапы 1, 2 и 3 для прибора {device} (начальное значение ГСЧ {seed})",
+        "en": "campaign run {run} on the simulator: stages 1, 2 and 3 for device {device} (seed {seed})",
+    },
+    "demo.finished": {
+        "ru": "кампания завершена за {seconds} с, итог: {status}; результаты в {database}",
+        "en": "campaign finished in {seconds} s, status: {status}; results in {database}",
+    },
+    "demo.protocols": {"ru": "протоколы:", "en": "protocols:"},
     "summary.operator": {"ru": "Имитатор оператора", "en": "Simulated operator"},
     "summary.run": {"ru": "прогон", "en": "run"},
     "summary.stage": {"ru": "этап", "en": "stage"},
@@ -583,6 +692,20 @@ def quantity(value: float | int | None, unit: str, lang: str, space: str = " ") 
     if not symbol or value is None:
         return shown
     return f"{shown}{symbol}" if symbol in ("°", "′", "″") else f"{shown}{space}{symbol}"
+
+
+UNIT_SUFFIXES = (("_dps", "deg/s"), ("_deg", "deg"), ("_s", "s"), ("_v", "V"), ("_ms2", "m/s²"), ("_m", "m"))
+"""A name's unit from its ending, as the project names numbers (`speed_dps`, `noise_v`)."""
+
+
+def unit_of(name: str) -> str:
+    return next((unit for suffix, unit in UNIT_SUFFIXES if name.endswith(suffix)), "")
+
+
+def binding(name: str, value: object, lang: str) -> str:
+    """A loop's variable as the operator reads it: ``скорость = 3,00 °/с``, ``Ψ = 90°``."""
+    shown = quantity(value, unit_of(name), lang) if isinstance(value, (int, float)) else str(value)
+    return f"{term('variable', name, lang)} = {shown}"
 
 
 def limits(low: float | None, high: float | None, unit: str, lang: str) -> str:

@@ -44,14 +44,22 @@ def _sa1_position(driver: Switch, value: Sa1Position, args: dict[str, Any]) -> d
     return {"position": value}
 
 
+NOTE = "note"
+"""An action's output that is not a value: what the record must say about the step, its note (a vernier
+reading far from the setting that the operator confirmed: a deviation the protocol reports)."""
+
+
 def _stand_position(driver: Stand, value: None, args: dict[str, Any]) -> dict[str, Any]:
     position = driver.set_position(args["psi_deg"], args["theta_deg"], args["phi_deg"])
-    return {
+    outputs: dict[str, Any] = {
         "psi_deg": position.psi_deg,
         "theta_deg": position.theta_deg,
         "phi_deg": position.phi_deg,
         "from_verniers": "yes" if position.from_verniers else "no",
     }
+    if position.remarks:
+        outputs[NOTE] = "; ".join(position.remarks)
+    return outputs
 
 
 def _head_spindle(driver: DividingHead, value: Spindle, args: dict[str, Any]) -> dict[str, Any]:
@@ -204,6 +212,7 @@ def run_action(occurrence: Occurrence, ctx: Context) -> Outcome:
     args = ctx.values.resolve(occurrence, spec.get("args") or {})
     driver = ctx.instruments[action.instrument]
     outputs = action.call(driver, value, args)
+    note = str(outputs.pop(NOTE, ""))
     produced: dict[str, Any] = {}
     units: dict[str, str] = {}
     for key, output in outputs.items():
@@ -216,7 +225,7 @@ def run_action(occurrence: Occurrence, ctx: Context) -> Outcome:
         if isinstance(driver, Restorable):
             data["instrument"] = driver.established()
         established = Established(action.establishes, action.instrument, False, data)
-    return Outcome(StepRecord("passed"), produced, units, established=established)
+    return Outcome(StepRecord("passed", note=note), produced, units, established=established)
 
 
 def reestablish_action(stored: StoredState, ctx: Context) -> str:

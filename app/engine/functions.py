@@ -198,16 +198,37 @@ def _dus(
     }
 
 
-def _accel_target(scale_v_per_ms2: float, g_ms2: float, relative_tolerance: float) -> dict[str, Any]:
-    """What the accelerometer must read with its axis up once its scale is trimmed to nominal."""
+def _accel_target(
+    scale_v_per_ms2: float, g_ms2: float, relative_tolerance: float, trim_tolerance: float | None = None
+) -> dict[str, Any]:
+    """What the accelerometer must read with its axis up once its scale is trimmed to nominal (within
+    ``trim_tolerance``, else ``relative_tolerance``, of the target), and the tolerance of the scale found
+    afterwards (``relative_tolerance`` of the nominal)."""
     target = scale_v_per_ms2 * g_ms2
-    return {"u_up_v": target, "tolerance_v": abs(target) * relative_tolerance}
+    return {
+        "u_up_v": target,
+        "tolerance_v": abs(target) * (relative_tolerance if trim_tolerance is None else trim_tolerance),
+        "scale_tolerance_v_per_ms2": abs(scale_v_per_ms2) * relative_tolerance,
+    }
 
 
-def _dus_target(lat_deg: float, scale_dph_per_v: float, relative_tolerance: float) -> dict[str, Any]:
-    """What the ДУС channel must read in the meridian once its scale is trimmed: Ω_E·cos φ0 / K."""
-    target = earth.horizontal_earth_rate_dph(lat_deg) / scale_dph_per_v
-    return {"u_meridian_v": target, "tolerance_v": abs(target) * relative_tolerance}
+def _dus_target(
+    lat_deg: float,
+    scale_dph_per_v: float,
+    relative_tolerance: float,
+    trim_tolerance: float | None = None,
+    zero_v: float = 0.0,
+) -> dict[str, Any]:
+    """What the ДУС channel must read in the meridian once its scale is trimmed: its zero (as read east
+    or west) plus Ω_E·cos φ0 / K, within ``trim_tolerance``, else ``relative_tolerance``, of the signal;
+    and the tolerance of the scale found afterwards (``relative_tolerance`` of the nominal). The zero
+    counts: at 0.85 V of signal, 1 mV left by the zero trim is 0.12 % of the scale."""
+    signal_v = earth.horizontal_earth_rate_dph(lat_deg) / scale_dph_per_v
+    return {
+        "u_meridian_v": zero_v + signal_v,
+        "tolerance_v": abs(signal_v) * (relative_tolerance if trim_tolerance is None else trim_tolerance),
+        "scale_tolerance_dph_per_v": abs(scale_dph_per_v) * relative_tolerance,
+    }
 
 
 FUNCTIONS: dict[str, Function] = {
@@ -216,14 +237,22 @@ FUNCTIONS: dict[str, Function] = {
         Function(
             "accel_target",
             _accel_target,
-            {"scale_v_per_ms2": "V/(m/s²)", "g_ms2": "m/s²", "relative_tolerance": ""},
-            {"u_up_v": "V", "tolerance_v": "V"},
+            {"scale_v_per_ms2": "V/(m/s²)", "g_ms2": "m/s²", "relative_tolerance": "", "trim_tolerance": ""},
+            {"u_up_v": "V", "tolerance_v": "V", "scale_tolerance_v_per_ms2": "V/(m/s²)"},
+            frozenset({"trim_tolerance"}),
         ),
         Function(
             "dus_target",
             _dus_target,
-            {"lat_deg": "deg", "scale_dph_per_v": "(°/h)/V", "relative_tolerance": ""},
-            {"u_meridian_v": "V", "tolerance_v": "V"},
+            {
+                "lat_deg": "deg",
+                "scale_dph_per_v": "(°/h)/V",
+                "relative_tolerance": "",
+                "trim_tolerance": "",
+                "zero_v": "V",
+            },
+            {"u_meridian_v": "V", "tolerance_v": "V", "scale_tolerance_dph_per_v": "(°/h)/V"},
+            frozenset({"trim_tolerance", "zero_v"}),
         ),
         Function(
             "gravity",

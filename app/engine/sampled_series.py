@@ -34,6 +34,7 @@ from drivers.protocols import (
     TriggeredVoltmeter,
     Voltmeter,
 )
+from drivers.texts import quantity, term, text
 
 Sampling = Literal["clock", "triggered"]
 SAMPLINGS: tuple[Sampling, ...] = ("clock", "triggered")
@@ -79,13 +80,15 @@ def run_sampled_series(
     voltmeter_name: str = "voltmeter",
     progress: Callable[[SeriesProgress], None] | None = None,
     on_event: Callable[[ComparatorEvent], None] | None = None,
+    lang: str = "en",
 ) -> SampledSeries:
     """The series, sampled with ``voltmeter`` as ``sampling`` says (nothing sampled without them);
-    `CannotSample` before the platform turns if it cannot be sampled so."""
+    `CannotSample` before the platform turns if it cannot be sampled so. Its ``problem`` is in ``lang``
+    (the run's: it is the step's note in the protocol)."""
     if voltmeter is None or sampling is None:
         return SampledSeries(platform.run_series(turns, speed_dps, progress, on_event=on_event), None)
     if sampling == "triggered":
-        triggered = _triggered_sampler(platform, voltmeter, voltmeter_name, turns, speed_dps)
+        triggered = _triggered_sampler(platform, voltmeter, voltmeter_name, turns, speed_dps, lang)
         assert isinstance(platform, SamplingPlatform)
         events = platform.run_series(turns, speed_dps, progress, on_event=on_event, sampling=triggered)
         sampled = SampledSeries(events, sampling, triggered.step_deg)
@@ -107,14 +110,29 @@ def run_sampled_series(
     try:
         sampled.fit = harmonic_fit_arrays(*paired)
     except HarmonicFitError as error:
-        sampled.problem = f"harmonic fit: {error}"
+        sampled.problem = harmonic_problem(error, lang)
     if failure is not None:
-        sampled.problem = f"the sampling voltmeter failed: {failure}"
+        sampled.problem = text("harmonic.voltmeter_failed", lang, error=failure)
     return sampled
 
 
+def harmonic_problem(error: HarmonicFitError, lang: str) -> str:
+    """Why the harmonic fit gave no εN, in ``lang``."""
+    if error.problem == "input":
+        return text("harmonic.failed", lang, detail=str(error))
+    values = {
+        key: term("direction", str(value), lang)
+        if key == "direction"
+        else quantity(float(str(value)), "V", lang)
+        if key.endswith("_v")
+        else value
+        for key, value in error.values.items()
+    }
+    return text("harmonic.failed", lang, detail=text(f"harmonic.{error.problem}", lang, **values))
+
+
 def _triggered_sampler(
-    platform: Platform, voltmeter: Voltmeter, name: str, turns: int | float, speed_dps: float
+    platform: Platform, voltmeter: Voltmeter, name: str, turns: int | float, speed_dps: float, lang: str
 ) -> TriggeredSampler:
     if not isinstance(voltmeter, TriggeredVoltmeter):
         raise CannotSample(f"{name} cannot take readings on external triggers: use sampling: clock")
@@ -124,7 +142,7 @@ def _triggered_sampler(
         step_deg = sampling_step_deg(speed_dps, turns, voltmeter.trigger_interval_s(), voltmeter.reading_memory)
     except SamplingStepError as error:
         raise CannotSample(f"{name}: {error}") from None
-    return TriggeredSampler(voltmeter, step_deg)
+    return TriggeredSampler(voltmeter, step_deg, lang=lang)
 
 
 def reported(comparator: EpsNResult, fit: HarmonicResult | None, sampling: Sampling | None) -> Reported:

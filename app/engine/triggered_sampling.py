@@ -22,6 +22,7 @@ import math
 from app.engine.sampling import LEAD_FRACTION
 from drivers.errors import DriverError
 from drivers.protocols import Direction, TriggeredVoltmeter
+from drivers.texts import term, text
 
 
 class SamplingStepError(ValueError):
@@ -48,8 +49,10 @@ class TriggeredSampler:
     is kept in ``error`` and the sampling ends there.
     """
 
-    def __init__(self, voltmeter: TriggeredVoltmeter, step_deg: float, lead_fraction: float = LEAD_FRACTION) -> None:
-        self.voltmeter, self.step_deg, self.lead_fraction = voltmeter, step_deg, lead_fraction
+    def __init__(
+        self, voltmeter: TriggeredVoltmeter, step_deg: float, lead_fraction: float = LEAD_FRACTION, lang: str = "en"
+    ) -> None:
+        self.voltmeter, self.step_deg, self.lead_fraction, self.lang = voltmeter, step_deg, lead_fraction, lang
         self.error: DriverError | None = None
         self.problem: str | None = None
         """A mismatch between pulses and readings (not an instrument error)."""
@@ -73,9 +76,12 @@ class TriggeredSampler:
             return
         count, target_deg = armed
         if len(pulse_angles_deg) < count:
-            self.problem = (
-                f"the drive pulsed {len(pulse_angles_deg)} times {direction}, fewer than the {count} "
-                "the voltmeter waited for"
+            self.problem = text(
+                "sampling.too_few_pulses",
+                self.lang,
+                pulses=len(pulse_angles_deg),
+                direction=term("direction", direction, self.lang),
+                count=count,
             )
             self._reset_voltmeter()
             return

@@ -45,7 +45,15 @@ _AMPLITUDE_FLOOR = 1e-9
 
 
 class HarmonicFitError(ValueError):
-    """The samples do not determine εN: too few, badly spread, non-finite, or no harmonic in them."""
+    """The samples do not determine εN: too few, badly spread, non-finite, or no harmonic in them.
+
+    ``problem`` says why, as a key a caller can put in words of its own (``too_few``, ``coverage``,
+    ``no_harmonic``, ``noise``; ``input`` for arrays that are not samples at all), with ``values``
+    (the direction, the numbers) for them."""
+
+    def __init__(self, message: str, problem: str = "input", **values: object) -> None:
+        super().__init__(message)
+        self.problem, self.values = problem, values
 
 
 @dataclass(frozen=True)
@@ -112,7 +120,13 @@ def _direction_mask(direction: np.ndarray) -> np.ndarray:
 def _fit_direction(name: str, angle_rad: np.ndarray, volts: np.ndarray) -> DirectionFit:
     n = angle_rad.size
     if n < MIN_SAMPLES:
-        raise HarmonicFitError(f"direction {name} has {n} samples; the fit needs at least {MIN_SAMPLES}")
+        raise HarmonicFitError(
+            f"direction {name} has {n} samples; the fit needs at least {MIN_SAMPLES}",
+            "too_few",
+            direction=name,
+            samples=n,
+            needed=MIN_SAMPLES,
+        )
     columns = np.empty((3, n))
     np.cos(angle_rad, out=columns[0])
     np.sin(angle_rad, out=columns[1])
@@ -124,12 +138,16 @@ def _fit_direction(name: str, angle_rad: np.ndarray, volts: np.ndarray) -> Direc
         raise HarmonicFitError(
             f"direction {name}: the samples do not cover enough of the circle to separate the "
             f"harmonic from the bias (condition number {condition:.3g} > {MAX_CONDITION:g}); "
-            "sample over at least a half turn"
+            "sample over at least a half turn",
+            "coverage",
+            direction=name,
         )
     c, s, bias = (float(v) for v in coef)
     amplitude = math.hypot(c, s)
     if amplitude <= _AMPLITUDE_FLOOR * float(np.max(np.abs(volts))):
-        raise HarmonicFitError(f"direction {name}: the signal has no first harmonic (zero amplitude)")
+        raise HarmonicFitError(
+            f"direction {name}: the signal has no first harmonic (zero amplitude)", "no_harmonic", direction=name
+        )
     residual = volts - design @ coef
     rss = float(residual @ residual)
     noise_var = rss / (n - 3)
@@ -142,7 +160,11 @@ def _fit_direction(name: str, angle_rad: np.ndarray, volts: np.ndarray) -> Direc
     if amplitude < MIN_SNR * u_amplitude:
         raise HarmonicFitError(
             f"direction {name}: the amplitude {amplitude:.3g} V is within {MIN_SNR:g} standard "
-            f"uncertainties ({u_amplitude:.3g} V) of zero: the signal is lost in the noise"
+            f"uncertainties ({u_amplitude:.3g} V) of zero: the signal is lost in the noise",
+            "noise",
+            direction=name,
+            amplitude_v=amplitude,
+            u_amplitude_v=u_amplitude,
         )
     return DirectionFit(
         direction=name,

@@ -103,6 +103,7 @@ def run(occurrence: Occurrence, ctx: Context) -> Outcome:
             voltmeter_name=sampled or "",
             progress=progress,
             on_event=trip,
+            lang=ctx.lang,
         )
     except CannotSample as refusal:
         return Outcome(StepRecord("failed", error=str(refusal)))

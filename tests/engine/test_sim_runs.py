@@ -85,6 +85,31 @@ def test_stage1_trims_every_channel_to_nominal(tmp_path: Path, store: Store) -> 
         assert cal[(sensor, "scale", "after")] == pytest.approx(10.0, rel=0.003)
     tries = [m["value"] for m in measurements(store, run_id, ".tries")]
     assert len(tries) == 8 and all(t >= 1 for t in tries)
+    checks = {
+        m["name"]: m["verdict"]
+        for m in store.show_run(run_id)["measurements"]
+        if m["name"].endswith(("_zero", "_scale"))
+    }
+    assert len(checks) == 8 and set(checks.values()) == {"pass"}, checks
+
+
+def test_stage1_checks_the_constants_found_not_only_the_trim_readings(tmp_path: Path, store: Store) -> None:
+    """A scale trim that accepts readings 1 % off leaves the simulated ДУС Y's scale error (−0.8 % in volts
+    per °/h) in place: the trim passes at once, and the scale found after it fails its own tolerance (0.2 %)."""
+    procedure = load(procedure_path("stage1_calibration"))
+    loose = {"scale_trim_tolerance": 0.01}
+    with SimulatedBench(seed=4) as simulator:
+        session = simulated_session(tmp_path, simulator, store)
+        run_id = session.start(procedure, "SN-4", "Simulated", loose)
+        result = session.run(procedure, run_id)
+        session.bench.close()
+    verdicts = {m["name"]: (m["value"], m["verdict"]) for m in store.show_run(run_id)["measurements"] if m["verdict"]}
+    trims = {name: verdict for name, (_, verdict) in verdicts.items() if name.endswith("_trim")}
+    assert len(trims) == 8 and set(trims.values()) == {"pass"}, sorted(trims.items())
+    scale, verdict = verdicts["dusy_scale"]
+    assert verdict == "fail" and scale == pytest.approx(10.0 / (1 - 0.008), rel=0.002)
+    assert {verdicts[f"{sensor}_zero"][1] for sensor in ("axx", "axy", "dusx", "dusy")} == {"pass"}
+    assert result.status == "failed"
 
 
 def test_stage2_series_under_conditions_with_the_platform_left_turned(tmp_path: Path, store: Store) -> None:

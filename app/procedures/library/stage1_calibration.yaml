@@ -1,6 +1,6 @@
 schema: npo-procedure/1
 id: stage1_calibration
-version: "1.0"
+version: "1.1"
 title:
   ru: "Этап 1. Калибровка акселерометров и ДУС"
   en: "Stage 1. Calibration of the accelerometers and the rate sensor (ДУС)"
@@ -22,6 +22,10 @@ parameters:
   dus_scale_dph_per_v: {value: 10.0, unit: (°/h)/V, title: {ru: "Номинальный масштаб ДУС", en: "Nominal rate sensor (ДУС) scale"}}
   zero_tolerance_v: {value: 0.002, unit: V, title: {ru: "Допуск нуля", en: "Zero tolerance"}}
   scale_tolerance: {value: 0.002, title: {ru: "Относительный допуск масштаба", en: "Relative scale tolerance"}}
+  # The trims aim at half the tolerances: the zero and the scale found afterwards, from readings taken
+  # again with their noise, are checked against the whole tolerances
+  zero_trim_tolerance_v: {value: 0.001, unit: V, title: {ru: "Допуск подстройки нуля", en: "Zero trim tolerance"}}
+  scale_trim_tolerance: {value: 0.001, title: {ru: "Относительный допуск подстройки масштаба", en: "Relative scale trim tolerance"}}
   verticality_deg: {value: 0.05, unit: deg, title: {ru: "Допуск вертикальности шпинделя", en: "Spindle verticality tolerance"}}
 steps:
   - id: mount
@@ -42,6 +46,7 @@ steps:
     name: verticality
   - id: check_verticality
     kind: check
+    title: {ru: "Вертикальность шпинделя", en: "Verticality of the spindle"}
     value: $verticality
     nominal: 0
     tolerance: $verticality_deg
@@ -71,7 +76,7 @@ steps:
   - id: accel_target
     kind: compute
     function: accel_target
-    inputs: {scale_v_per_ms2: $accel_scale_v_per_ms2, g_ms2: $site.g_ms2, relative_tolerance: $scale_tolerance}
+    inputs: {scale_v_per_ms2: $accel_scale_v_per_ms2, g_ms2: $site.g_ms2, relative_tolerance: $scale_tolerance, trim_tolerance: $scale_trim_tolerance}
     name: accel_target
   - id: axx_horizontal
     kind: set
@@ -85,10 +90,11 @@ steps:
     name: axx_zero_before
   - id: axx_zero_trim
     kind: adjust
+    title: {ru: "Подстройка нуля акселерометра X", en: "Zero trim of accelerometer X"}
     instrument: voltmeter_x
     resistor: ptna_x_zero
     nominal: 0
-    tolerance: $zero_tolerance_v
+    tolerance: $zero_trim_tolerance_v
     unit: V
     name: axx_zero_trim
   - id: axx_zero_after
@@ -129,6 +135,7 @@ steps:
     args: {axis: accel_x, pointing: up}
   - id: axx_scale_trim
     kind: adjust
+    title: {ru: "Подстройка масштаба акселерометра X", en: "Scale trim of accelerometer X"}
     instrument: voltmeter_x
     resistor: ptna_x_scale
     nominal: $accel_target.u_up_v
@@ -156,6 +163,22 @@ steps:
     inputs: {u_horizontal_v: $axx_zero_after, u_up_v: $axx_up_after, u_down_v: $axx_down_after, g_ms2: $site.g_ms2, reading_u_v: $axx_zero_after.u}
     calibration: {sensor: accel_x, phase: after}
     name: axx_after
+  - id: axx_zero_check
+    kind: check
+    title: {ru: "Нуль акселерометра X после подстройки", en: "Zero of the accelerometer X after trimming"}
+    value: $axx_after.zero_v
+    nominal: 0
+    tolerance: $zero_tolerance_v
+    unit: V
+    name: axx_zero
+  - id: axx_scale_check
+    kind: check
+    title: {ru: "Масштаб акселерометра X после подстройки", en: "Scale of the accelerometer X after trimming"}
+    value: $axx_after.scale_v_per_ms2
+    nominal: $accel_scale_v_per_ms2
+    tolerance: $accel_target.scale_tolerance_v_per_ms2
+    unit: V/(m/s²)
+    name: axx_scale
   - id: axy_horizontal
     kind: set
     instrument: dividing_head
@@ -168,10 +191,11 @@ steps:
     name: axy_zero_before
   - id: axy_zero_trim
     kind: adjust
+    title: {ru: "Подстройка нуля акселерометра Y", en: "Zero trim of accelerometer Y"}
     instrument: voltmeter_y
     resistor: ptna_y_zero
     nominal: 0
-    tolerance: $zero_tolerance_v
+    tolerance: $zero_trim_tolerance_v
     unit: V
     name: axy_zero_trim
   - id: axy_zero_after
@@ -212,6 +236,7 @@ steps:
     args: {axis: accel_y, pointing: up}
   - id: axy_scale_trim
     kind: adjust
+    title: {ru: "Подстройка масштаба акселерометра Y", en: "Scale trim of accelerometer Y"}
     instrument: voltmeter_y
     resistor: ptna_y_scale
     nominal: $accel_target.u_up_v
@@ -239,16 +264,27 @@ steps:
     inputs: {u_horizontal_v: $axy_zero_after, u_up_v: $axy_up_after, u_down_v: $axy_down_after, g_ms2: $site.g_ms2, reading_u_v: $axy_zero_after.u}
     calibration: {sensor: accel_y, phase: after}
     name: axy_after
+  - id: axy_zero_check
+    kind: check
+    title: {ru: "Нуль акселерометра Y после подстройки", en: "Zero of the accelerometer Y after trimming"}
+    value: $axy_after.zero_v
+    nominal: 0
+    tolerance: $zero_tolerance_v
+    unit: V
+    name: axy_zero
+  - id: axy_scale_check
+    kind: check
+    title: {ru: "Масштаб акселерометра Y после подстройки", en: "Scale of the accelerometer Y after trimming"}
+    value: $axy_after.scale_v_per_ms2
+    nominal: $accel_scale_v_per_ms2
+    tolerance: $accel_target.scale_tolerance_v_per_ms2
+    unit: V/(m/s²)
+    name: axy_scale
   - id: sa1_omega
     kind: set
     instrument: sa1
     action: position
     value: omega
-  - id: dus_target
-    kind: compute
-    function: dus_target
-    inputs: {lat_deg: $site.latitude_deg, scale_dph_per_v: $dus_scale_dph_per_v, relative_tolerance: $scale_tolerance}
-    name: dus_target
   - id: dusx_east
     kind: set
     instrument: dividing_head
@@ -261,10 +297,12 @@ steps:
     name: dusx_zero_before
   - id: dusx_zero_trim
     kind: adjust
+    samples: $samples  # the ДУС's noise, 1 mV a reading, is as large as the trim's window
+    title: {ru: "Компенсация нуля канала X ДУС", en: "Zero compensation of the rate sensor (ДУС) channel X"}
     instrument: voltmeter_x
     resistor: updus_x
     nominal: 0
-    tolerance: $zero_tolerance_v
+    tolerance: $zero_trim_tolerance_v
     unit: V
     name: dusx_zero_trim
   - id: dusx_zero_after
@@ -272,6 +310,11 @@ steps:
     instrument: voltmeter_x
     samples: $samples
     name: dusx_zero_after
+  - id: dusx_target
+    kind: compute
+    function: dus_target
+    inputs: {lat_deg: $site.latitude_deg, scale_dph_per_v: $dus_scale_dph_per_v, relative_tolerance: $scale_tolerance, trim_tolerance: $scale_trim_tolerance, zero_v: $dusx_zero_after}
+    name: dusx_target
   - id: dusx_north
     kind: set
     instrument: dividing_head
@@ -291,10 +334,12 @@ steps:
     name: dusx_before
   - id: dusx_scale_trim
     kind: adjust
+    samples: $samples  # the ДУС's noise, 1 mV a reading, is as large as the trim's window
+    title: {ru: "Подстройка масштаба канала X ДУС", en: "Scale trim of the rate sensor (ДУС) channel X"}
     instrument: voltmeter_x
     resistor: ptnd_x
-    nominal: $dus_target.u_meridian_v
-    tolerance: $dus_target.tolerance_v
+    nominal: $dusx_target.u_meridian_v
+    tolerance: $dusx_target.tolerance_v
     unit: V
     name: dusx_scale_trim
   - id: dusx_meridian_after
@@ -308,6 +353,22 @@ steps:
     inputs: {u_east_west_v: $dusx_zero_after, u_meridian_v: $dusx_meridian_after, lat_deg: $site.latitude_deg, reading_u_v: $dusx_zero_after.u}
     calibration: {sensor: dus_x, phase: after}
     name: dusx_after
+  - id: dusx_zero_check
+    kind: check
+    title: {ru: "Нуль канала X ДУС после подстройки", en: "Zero of the rate sensor (ДУС) channel X after trimming"}
+    value: $dusx_after.zero_v
+    nominal: 0
+    tolerance: $zero_tolerance_v
+    unit: V
+    name: dusx_zero
+  - id: dusx_scale_check
+    kind: check
+    title: {ru: "Масштаб канала X ДУС после подстройки", en: "Scale of the rate sensor (ДУС) channel X after trimming"}
+    value: $dusx_after.scale_dph_per_v
+    nominal: $dus_scale_dph_per_v
+    tolerance: $dusx_target.scale_tolerance_dph_per_v
+    unit: (°/h)/V
+    name: dusx_scale
   - id: dusy_east
     kind: set
     instrument: dividing_head
@@ -320,10 +381,12 @@ steps:
     name: dusy_zero_before
   - id: dusy_zero_trim
     kind: adjust
+    samples: $samples  # the ДУС's noise, 1 mV a reading, is as large as the trim's window
+    title: {ru: "Компенсация нуля канала Y ДУС", en: "Zero compensation of the rate sensor (ДУС) channel Y"}
     instrument: voltmeter_y
     resistor: updus_y
     nominal: 0
-    tolerance: $zero_tolerance_v
+    tolerance: $zero_trim_tolerance_v
     unit: V
     name: dusy_zero_trim
   - id: dusy_zero_after
@@ -331,6 +394,11 @@ steps:
     instrument: voltmeter_y
     samples: $samples
     name: dusy_zero_after
+  - id: dusy_target
+    kind: compute
+    function: dus_target
+    inputs: {lat_deg: $site.latitude_deg, scale_dph_per_v: $dus_scale_dph_per_v, relative_tolerance: $scale_tolerance, trim_tolerance: $scale_trim_tolerance, zero_v: $dusy_zero_after}
+    name: dusy_target
   - id: dusy_north
     kind: set
     instrument: dividing_head
@@ -350,10 +418,12 @@ steps:
     name: dusy_before
   - id: dusy_scale_trim
     kind: adjust
+    samples: $samples  # the ДУС's noise, 1 mV a reading, is as large as the trim's window
+    title: {ru: "Подстройка масштаба канала Y ДУС", en: "Scale trim of the rate sensor (ДУС) channel Y"}
     instrument: voltmeter_y
     resistor: ptnd_y
-    nominal: $dus_target.u_meridian_v
-    tolerance: $dus_target.tolerance_v
+    nominal: $dusy_target.u_meridian_v
+    tolerance: $dusy_target.tolerance_v
     unit: V
     name: dusy_scale_trim
   - id: dusy_meridian_after
@@ -367,6 +437,22 @@ steps:
     inputs: {u_east_west_v: $dusy_zero_after, u_meridian_v: $dusy_meridian_after, lat_deg: $site.latitude_deg, reading_u_v: $dusy_zero_after.u}
     calibration: {sensor: dus_y, phase: after}
     name: dusy_after
+  - id: dusy_zero_check
+    kind: check
+    title: {ru: "Нуль канала Y ДУС после подстройки", en: "Zero of the rate sensor (ДУС) channel Y after trimming"}
+    value: $dusy_after.zero_v
+    nominal: 0
+    tolerance: $zero_tolerance_v
+    unit: V
+    name: dusy_zero
+  - id: dusy_scale_check
+    kind: check
+    title: {ru: "Масштаб канала Y ДУС после подстройки", en: "Scale of the rate sensor (ДУС) channel Y after trimming"}
+    value: $dusy_after.scale_dph_per_v
+    nominal: $dus_scale_dph_per_v
+    tolerance: $dusy_target.scale_tolerance_dph_per_v
+    unit: (°/h)/V
+    name: dusy_scale
   - id: sa1_safe
     kind: set
     instrument: sa1

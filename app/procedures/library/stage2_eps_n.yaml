@@ -53,6 +53,7 @@ steps:
     name: verticality
   - id: check_verticality
     kind: check
+    title: {ru: "Вертикальность оси OZ", en: "Verticality of the OZ axis"}
     value: $verticality
     nominal: 0
     tolerance: $verticality_deg
@@ -109,6 +110,7 @@ steps:
         name: error
       - id: check_azimuth
         kind: check
+        title: {ru: "Погрешность азимута", en: "Azimuth error"}
         value: $error.error_deg
         nominal: 0
         tolerance: $azimuth_tolerance_deg

@@ -133,18 +133,21 @@ steps:
         name: errors
       - id: check_psi
         kind: check
+        title: {ru: "Погрешность Ψ", en: "Error of Ψ"}
         value: $errors.psi_error_deg
         nominal: 0
         tolerance: $psi_tolerance_deg
         unit: deg
       - id: check_theta
         kind: check
+        title: {ru: "Погрешность Θ", en: "Error of Θ"}
         value: $errors.theta_error_deg
         nominal: 0
         tolerance: $tilt_tolerance_deg
         unit: deg
       - id: check_phi
         kind: check
+        title: {ru: "Погрешность Φ", en: "Error of Φ"}
         value: $errors.phi_error_deg
         nominal: 0
         tolerance: $tilt_tolerance_deg
