@@ -10,11 +10,11 @@ only as the Russian designation in parentheses after the English name: a rate se
 
 from __future__ import annotations
 
-import re
 import string
 from collections.abc import Iterator
 
 import pytest
+from support.scripts import foreign
 
 from app.procedures.loader import load
 from app.procedures.model import Procedure, Text
@@ -33,35 +33,6 @@ from drivers.manual import (
 )
 from drivers.operator import Question, ScriptedOperator, TerminalOperator
 from drivers.vocabulary import INSTRUMENTS, POINTINGS, QUANTITIES, RESISTORS, SENSORS, SPINDLES
-
-LATIN_WORD = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
-CYRILLIC_WORD = re.compile(r"[0-9]*[А-Яа-яЁё][А-Яа-яЁё0-9_XY]*")
-UNITS_IN_LATIN = set("Vshm")
-"""Single letters that are English unit symbols (В, с, ч, м in Russian): refused in a Russian text."""
-LATIN_IN_RUSSIAN = {
-    # designations and symbols that are Latin in Russian too
-    "OX", "OY", "OZ", "SA1", "K_a", "g0", "sin", "Guide",
-    # standards, formats and the commands a text names
-    "ISO", "IEC", "GUM", "WGS", "PDF", "HTML", "PAdES", "CMS", "SHA", "p7s", "YAML", "CSV", "A", "B",
-    "npo", "report", "verify", "users", "add", "Enter", "Ctrl", "C", "HP", "rev",
-}  # fmt: skip
-DESIGNATIONS = {"ДУС", "ЦВX", "ЦВY", "1Г17", "НПО", "ПТНА", "УПДУС", "ПТНД"} | {
-    f"{name}_{axis}" for name in ("ПТНА", "УПДУС", "ПТНД") for axis in "XY"
-}
-
-
-def foreign(text: str, lang: str) -> list[str]:
-    """The words of ``text`` in the other language's script (markup and ``{values}`` left out)."""
-    text = re.sub(r"<[^>]+>", " ", text)
-    if lang == "ru":
-        return [
-            word
-            for word in LATIN_WORD.findall(text)
-            if word not in LATIN_IN_RUSSIAN and not (len(word) == 1 and word not in UNITS_IN_LATIN)
-        ]
-    outside = re.sub(r"\([^()]*\)", " ", text)
-    inside = " ".join(re.findall(r"\(([^()]*)\)", text))
-    return CYRILLIC_WORD.findall(outside) + [w for w in CYRILLIC_WORD.findall(inside) if w not in DESIGNATIONS]
 
 
 def filled(template: str) -> str:
@@ -124,7 +95,7 @@ def every_text(lang: str) -> Iterator[tuple[str, str]]:
     for key, variants in i18n.TEXTS.items():
         yield f"console {key}", filled(variants[lang])
     for key in labels.Labels(lang):
-        yield f"protocol {key}", str(labels.Labels(lang)[key])
+        yield f"protocol {key}", filled(str(labels.Labels(lang)[key]))
     for kind, table in labels._TERMS.items():
         for key, word in table[lang].items():
             yield f"protocol term {kind}.{key}", word
@@ -151,6 +122,7 @@ def test_the_check_finds_a_text_of_the_other_script() -> None:
     assert foreign("ДУС channel X", "en") == ["ДУС"]
     assert foreign("rate sensor (ДУС), channel X", "en") == []
     assert foreign("voltmeter (вольтметр)", "en") == ["вольтметр"]
+    assert foreign("не подписан (docs/protocols.md)", "ru") == []
 
 
 def test_every_word_of_the_vocabulary_has_its_text() -> None:
@@ -176,3 +148,14 @@ def test_every_state_and_unit_of_the_record_has_its_words() -> None:
         assert set(RUN_STATUSES) | set(steps) <= set(texts.TERMS["status"][lang])
         units = {parameter.unit for p in shipped() for parameter in p.parameters.values() if parameter.unit}
         assert units <= set(texts.TERMS["unit"][lang]), units - set(texts.TERMS["unit"][lang])
+
+
+def test_every_loop_variable_of_the_shipped_procedures_has_its_words() -> None:
+    """A finished run's page names each condition by its loop's variables (`texts.binding`)."""
+    variables = {
+        name for p in shipped() for step in p.walk() if step.kind == "loop" for name in step.spec.get("matrix", {})
+    }
+    assert {"speed_dps", "turns_each_way", "psi_deg"} <= variables
+    for lang in texts.LANGS:
+        assert variables <= set(texts.TERMS["variable"][lang]), variables - set(texts.TERMS["variable"][lang])
+        assert texts.binding("speed_dps", 3.0, lang) == {"ru": "скорость = 3,00 °/с", "en": "speed = 3.00 °/s"}[lang]

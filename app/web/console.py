@@ -18,6 +18,7 @@ from starlette.datastructures import FormData
 from app.errors import NpoError
 from app.procedures.model import Procedure
 from app.procedures.shipped import PROCEDURES_DIR
+from app.reports.runs import load_stage_run
 from app.reports.sections.registry import load_reported
 from app.reports.signing import Signer
 from app.station import Station
@@ -87,6 +88,7 @@ class Console:
             "qty": lambda value, unit: texts.quantity(value, unit, lang, "\u00a0"),
             "value_of": lambda value, unit: texts.number(value, unit, lang),
             "lim": lambda low, high, unit="": texts.limits(low, high, unit, lang),
+            "binding": lambda name, value: texts.binding(name, value, lang),
             "path": request.url.path,
             "query": request.url.query,
             **values,
@@ -144,11 +146,66 @@ class Console:
             info["who"].update(self.manager.accounts.step_users(child["run_id"]))
         return info
 
-    def results_of(self, info: dict[str, Any]) -> dict[str, Any]:
+    def results_of(self, info: dict[str, Any], lang: str | None = None) -> dict[str, Any]:
+        """The run's checks and its steps' counts; with ``lang`` (a finished run's page) also the
+        calibration constants it found and its checks grouped by stage and by condition (a loop's
+        iteration), in that language."""
         runs = [info] + info["children"]
         checks = [dict(m, run_id=r["run_id"]) for r in runs for m in r["measurements"] if m["verdict"] is not None]
         counts = count_states(state for states in info["final_states"].values() for state in states.values())
-        return {"checks": checks, "counts": counts, "failed": sum(1 for c in checks if c["verdict"] == "fail")}
+        return {
+            "checks": checks,
+            "counts": counts,
+            "failed": sum(1 for c in checks if c["verdict"] == "fail"),
+            "constants": self._constants(runs) if lang else [],
+            "stages": [self._stage(r, lang) for r in (info["children"] or [info])] if lang else [],
+        }
+
+    def _constants(self, runs: list[dict[str, Any]]) -> list[dict[str, Any]]:
+        """The calibration constants found (stage 1): each sensor's zero and scale before and after
+        trimming, with U (k = 2) from the stored standard uncertainty."""
+        found: dict[tuple[str, str], dict[str, Any]] = {}
+        with Store(self.db_path) as store:
+            for run in runs:
+                for record in store.calibration_records(run["run_id"]):
+                    row = found.setdefault(
+                        (record["sensor"], record["quantity"]),
+                        {"sensor": record["sensor"], "quantity": record["quantity"], "unit": record["unit"]},
+                    )
+                    u = record["uncertainty"]
+                    row[record["phase"]] = (record["value"], None if u is None else COVERAGE * u)
+        return list(found.values())
+
+    def _stage(self, run: dict[str, Any], lang: str) -> dict[str, Any]:
+        """A stage's checks by condition: the checks of each iteration of its top-level loop together,
+        labelled with the loop's values, the steps outside a loop first."""
+        with Store(self.db_path) as store:
+            stage = load_stage_run(store, run["run_id"])
+        titles = {
+            step.id: step.title.get(lang)
+            for step in (stage.procedure.walk() if stage.procedure else ())
+            if step.title is not None
+        }
+        groups: dict[str, dict[str, Any]] = {}
+        for m in run["measurements"]:
+            if m["verdict"] is None:
+                continue
+            scope = m["step_path"].split(".", 1)[0] if "[" in m["step_path"].split(".", 1)[0] else ""
+            group = groups.setdefault(scope, {"scope": scope, "bindings": stage.bindings.get(scope, {}), "checks": []})
+            step_id = m["step_path"].rsplit(".", 1)[-1]
+            label = titles.get(step_id) or texts.term("check", m["name"].rsplit(".", 1)[-1], lang)
+            group["checks"].append(dict(m, run_id=run["run_id"], label=label))
+        listed = sorted(groups.values(), key=lambda g: (g["scope"] != "", _scope_number(g["scope"])))
+        for group in listed:
+            group["failed"] = sum(1 for c in group["checks"] if c["verdict"] == "fail")
+        return {
+            "run_id": run["run_id"],
+            "title": stage.title(lang),
+            "status": run["status"],
+            "groups": listed,
+            "checks": sum(len(g["checks"]) for g in listed),
+            "failed": sum(g["failed"] for g in listed),
+        }
 
     def live_of(self, run_id: int) -> dict[str, Any] | None:
         """The live run's snapshot, if it is ``run_id``."""
@@ -156,6 +213,16 @@ class Console:
         if snap is None or snap["run_id"] != run_id:
             return None
         return snap
+
+
+COVERAGE = 2.0
+"""k of the expanded uncertainties the console shows, as the protocols (app.reports.sections.stage1)."""
+
+
+def _scope_number(scope: str) -> int:
+    """``positions[12]`` → 12, so the conditions come in the order they ran."""
+    number = scope.partition("[")[2].rstrip("]")
+    return int(number) if number.isdigit() else 0
 
 
 def console_of(request: Request) -> Console:

@@ -53,6 +53,7 @@ TEXTS: dict[str, dict[str, str]] = {
     "start.choose": {"ru": "Показать параметры", "en": "Show its parameters"},
     "start.submit": {"ru": "Начать прогон", "en": "Start the run"},
     "start.steps": {"ru": "шагов", "en": "steps"},
+    "start.version": {"ru": "версия", "en": "version"},
     "start.busy": {"ru": "На стенде идёт прогон", "en": "A run is active on this station"},
     "start.estimate": {"ru": "Вращение платформы", "en": "The platform turns"},
     "start.series": {"ru": "серий", "en": "series"},

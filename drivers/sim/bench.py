@@ -67,6 +67,10 @@ MODBUS_LINKS: tuple[ModbusLinkKind, ...] = ("tcp", "rtu")
 VOLTMETER_LINKS: tuple[VoltmeterLinkKind, ...] = ("lan", "visa", "tcp", "pty")
 
 
+SITE_NAMES = {"ru": "Имитатор стенда", "en": "Simulator"}
+"""The site's name in the station file, in its language: it is printed on the protocols."""
+
+
 def default_model(
     seed: int = 0,
     *,
@@ -296,7 +300,7 @@ class SimulatedBench:
             ),
             "# Valid only while the simulator that wrote it runs.",
             "site:",
-            "  name: Simulator",
+            f"  name: {SITE_NAMES.get(self.lang, SITE_NAMES['en'])}",
             f"  latitude_deg: {self.model.latitude_deg!r}",
             "  height_m: 0.0",
             "  gravity: seed" if self.model.g_ms2 is None else f"  gravity: {self.model.g_ms2!r}",

@@ -9,6 +9,7 @@ import datetime as dt
 import io
 import itertools
 import json
+import re
 
 import pytest
 from support.sim_campaign import stage_run
@@ -152,3 +153,29 @@ def test_queries_use_the_indexes(db) -> None:
             )
         )
         assert "calibrations_phase" in previous
+
+
+@pytest.mark.parametrize("lang", ["ru", "en"])
+def test_the_trend_plots_say_what_their_markers_and_dates_are(db, tmp_path, lang: str) -> None:
+    """`npo history plot` and the console's chart: dates as numbers (no month names of one locale),
+    a key to the markers (as left with U, as found, a drift beyond its limit), the time axis named."""
+    from app.reports.labels import Labels
+    from app.web.charts import trend_svg
+    from app.web.i18n import text
+
+    out = tmp_path / "trend.svg"
+    assert main(["history", "plot", "--db", str(db), "--sensor", "dus_x", "--out", str(out), "--lang", lang]) == 0
+    plot = out.read_text(encoding="utf-8")
+    labels = Labels(lang)
+    for key in ("trend_after", "trend_before", "trend_exceeded"):
+        assert str(labels[key]) in plot, key
+    assert re.search(r">20(24|25|26)<", plot) or re.search(r">20(24|25|26)-\d\d<", plot), "years as numbers"
+    assert not re.search(
+        r">(Jan|Feb|Mar|Apr|Jun|Jul|Aug|Sep|Oct|Nov|Dec|янв|фев|мар|апр|июн|июл|авг|сен|окт|ноя|дек)", plot
+    )
+    with Store(db) as store:
+        entries = calibration_history(store, sensor="dus_x", quantity="zero")
+    chart = trend_svg(entries, lang)
+    for key in ("history.axis_time", "history.legend_after", "history.legend_before", "history.legend_exceeded"):
+        assert text(key, lang) in chart, key
+    assert re.search(r">2024-01-10<|>2025-01-10<|>2026-01-10<", chart), "the days of the calibrations on the time axis"

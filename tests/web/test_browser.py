@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from support.scripts import SHOWN_TEXT, foreign
 from support.sim_campaign import stage_run
 from web.serving import Server, start_server
 
@@ -312,6 +313,15 @@ def test_the_whole_campaign_watched_with_the_simulated_operator(tmp_path: Path, 
         assert [stage["status"] for stage in stages] == ["passed", "passed", "passed"]
         assert len([m for m in stages[2]["measurements"] if m["verdict"] == "pass"]) == 216
         assert page.locator("#protocol-issue").count() == 1
+        # the constants stage 1 found, and the checks by stage and condition, folded
+        assert page.locator("#constants tbody tr").count() == 8
+        assert "Масштабный коэффициент" in page.inner_text("#constants") and "±" in page.inner_text("#constants")
+        assert page.locator("#results details.stage").count() == 3
+        conditions = page.locator("#results details.condition")
+        assert conditions.count() == 2 + 16 + 72, "stage 1 and 2's own checks, each εN series, each position"
+        assert page.locator("#results details.condition[open]").count() <= 2, "passed conditions are folded"
+        assert page.locator("#results tbody tr:visible").count() < 30, "not 240 rows"
+        assert not foreign(page.evaluate(SHOWN_TEXT), "ru"), sorted(set(foreign(page.evaluate(SHOWN_TEXT), "ru")))
         print(f"campaign in the browser: {time.monotonic() - started:.0f} s")
     finally:
         assert server.stop() == 0, "".join(server.output)

@@ -44,13 +44,14 @@ def run_page(request: Request, run_id: int) -> Response:
         session_of(request)  # the panels its event stream sends carry forms, with this session's token
     active = console.manager.active
     parent_live = active is not None and info["parent_run_id"] == active.run_id
+    live = snap is not None and not snap["finished"]
     return console.page(
         request,
         "run.html",
         info=info,
         snap=snap,
         live=live,
-        results=console.results_of(info),
+        results=console.results_of(info, None if live else lang_of(request)),
         parent_live=parent_live,
         protocol=available(info),
         issued=issued_designation(console.db_path, run_id, lang_of(request)) if available(info) else None,
