@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install demo test lint bench clean
+.PHONY: install demo test lint bench screenshots clean
 
 install: $(STAMP)
 
@@ -24,6 +24,10 @@ lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/mypy
+
+# The README's screenshots of the console (docs/console-*.png), taken by its browser tests in Chromium.
+screenshots: $(STAMP)
+	NPO_SCREENSHOTS=docs $(BIN)/python -m pytest -q tests/web/test_browser.py
 
 BENCH_STAMP := $(VENV)/.bench-installed
 

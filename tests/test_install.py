@@ -1,6 +1,8 @@
 """`pip install .` (not editable) into a new virtual environment, then `npo demo`, `npo report` and
 `npo validate` from a folder outside the repository: everything the package reads at run time
-(procedures, protocol templates, the console's assets, the migrations) ships inside it.
+(procedures, protocol templates, the console's assets, the migrations) ships inside it. Then the
+README's examples, as written, against the demo's database: the first run on the simulator, and the
+protocols and the history (the protocol `npo report` gives is the demo's, byte for byte).
 
 One install, offline: the new environment sees the project's .venv for the dependencies and the
 build backend, and the package is built from a copy of the files git tracks (nothing left over in
@@ -9,6 +11,7 @@ the work tree can stand in for a missing package-data entry)."""
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -18,6 +21,18 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def readme_examples() -> list[str]:
+    """The README's first example on the simulator and its block of protocols and history, as written."""
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    simulator = readme.split("### On the simulator", 1)[1]
+    protocols = readme.split("## Protocols and the history of calibrations", 1)[1]
+    block = re.match(r"\s*((?:    .*\n)+)", protocols)
+    assert block, "the README's block of protocols and history"
+    first = re.search(r"^    (npo run .*)$", simulator, re.MULTILINE)
+    assert first, "the README's first run on the simulator"
+    return [first.group(1)] + [line.strip() for line in block.group(1).splitlines()]
 
 
 def run(command: list[str], cwd: Path, timeout_s: float = 600) -> str:
@@ -48,11 +63,29 @@ def test_the_installed_package_runs_the_demo_and_reports_from_any_folder(tmp_pat
     assert all(line.startswith(str(venv)) for line in installed.split()), installed
     npo = str(venv / "bin" / "npo")
     assert "campaign 1.0, 3 steps" in run([npo, "validate", "campaign"], elsewhere)
-    demo = run([npo, "demo", "--out", "out"], elsewhere)
-    assert "campaign: passed" in demo
+    demo = run([npo, "demo"], elsewhere)
+    assert "итог: пройден" in demo, demo
     for suffix in ("ru.html", "ru.pdf", "en.html", "en.pdf"):
-        assert (elsewhere / "out" / f"NPO-2026-0001.{suffix}").stat().st_size > 10_000
-    report = run([npo, "report", "2", "--db", "out/npo.sqlite", "--out", "again", "--lang", "en"], elsewhere)
+        assert (elsewhere / "demo-output" / f"NPO-2026-0001.{suffix}").stat().st_size > 10_000
+    report = run([npo, "report", "2", "--db", "demo-output/npo.sqlite", "--out", "again", "--lang", "en"], elsewhere)
     assert "again/NPO-2026-0002.en.html" in report and "again/NPO-2026-0002.en.pdf" in report
     assert (elsewhere / "again" / "NPO-2026-0002.en.pdf").stat().st_size > 10_000
     assert "Stage 1. Calibration" in (elsewhere / "again" / "NPO-2026-0002.en.html").read_text(encoding="utf-8")
+
+    examples = readme_examples()
+    assert any("--db demo-output/npo.sqlite" in line for line in examples)
+    script = "\n".join(["set -e", *examples])
+    done = subprocess.run(
+        ["bash", "-c", script],
+        cwd=elsewhere,
+        capture_output=True,
+        text=True,
+        timeout=900,
+        env={**os.environ, "PATH": f"{venv / 'bin'}{os.pathsep}{os.environ['PATH']}", "NPO_DB": ""},
+    )
+    assert done.returncode == 0, f"{script}\n{done.stdout}\n{done.stderr}"
+    assert "dus_y" in done.stdout, "the history examples found the demo's device"
+    assert (elsewhere / "trend.svg").stat().st_size > 5_000
+    for suffix in ("ru.pdf", "en.pdf", "ru.html", "en.html"):
+        again, demo_file = (elsewhere / folder / f"NPO-2026-0001.{suffix}" for folder in ("protocols", "demo-output"))
+        assert again.read_bytes() == demo_file.read_bytes(), f"npo report gave another {suffix} than the demo's"

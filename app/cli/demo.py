@@ -19,7 +19,7 @@ from app.simulator import simulated_operator, simulator_process
 from app.station import load_station, named
 from app.storage.connection import database_location, shown
 from app.storage.store import Store, count_states
-from drivers.texts import DEFAULT_LANG, quantity, term, text
+from drivers.texts import DEFAULT_LANG, quantity, term, terms, text
 
 OUTPUT = Path("demo-output")
 DEVICE = "SN-001"
@@ -72,8 +72,9 @@ def _check_groups(measurements: list[dict[str, Any]]) -> dict[str, list[dict[str
     return groups
 
 
-def _result(store: Store, run_id: int, info: dict[str, Any], lang: str) -> str:
-    """What a stage found, in words: its largest errors against their tolerances, its checks passed."""
+def _result(store: Store, run_id: int, info: dict[str, Any], titles: dict[str, str], lang: str) -> str:
+    """What a stage found, in words: its largest errors against their tolerances, its checks passed.
+    A check is named by its vocabulary word, else by its step's title (``titles``: step id → title)."""
     parts = []
     trimmed = len({c["sensor"] for c in store.calibration_records(run_id) if c["phase"] == "after"})
     if trimmed:
@@ -86,11 +87,13 @@ def _result(store: Store, run_id: int, info: dict[str, Any], lang: str) -> str:
             continue
         largest = max(checks, key=lambda m: abs(m["value"]))
         unit = largest["unit"]
+        step_id = largest["step_path"].rsplit(".", 1)[-1]
+        what = term("check", name, lang) if name in terms("check", lang) else titles.get(step_id, name)
         worst.append(
             text(
                 "summary.largest",
                 lang,
-                what=term("check", name, lang),
+                what=what,
                 value=quantity(abs(largest["value"]), unit, lang),
                 tolerance=quantity(largest["high"], unit, lang),
             )
@@ -111,14 +114,15 @@ def stage_summary(store: Store, run_id: int, lang: str) -> list[StageLine]:
         info = store.show_run(child_id)
         final = store.final_states(child_id)
         passed = count_states(final.values()).get("passed", 0)
-        title = load(info["procedure"], text=store.run_row(child_id)["procedure_text"]).title.get(lang)
+        procedure = load(info["procedure"], text=store.run_row(child_id)["procedure_text"])
+        titles = {step.id: step.title.get(lang) for step in procedure.walk() if step.title is not None}
         lines.append(
             StageLine(
                 child_id,
-                title,
+                procedure.title.get(lang),
                 term("status", info["status"], lang),
                 text("summary.steps", lang, passed=passed, total=len(final)),
-                _result(store, child_id, info, lang),
+                _result(store, child_id, info, titles, lang),
             )
         )
     return lines
@@ -137,7 +141,7 @@ def _demo(args: argparse.Namespace) -> int:
     from app.reports.signing import configured_signer
 
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out.mkdir(mode=0o700, parents=True, exist_ok=True)  # it holds the database and its password hashes
     database: Path | str = database_location(args.db) if args.db else out / "npo.sqlite"
     if not args.db:
         for stale in (database, Path(f"{database}-wal"), Path(f"{database}-shm")):
@@ -153,15 +157,15 @@ def _demo(args: argparse.Namespace) -> int:
         session = Session(store, bench, listener=TerminalProgress(quiet=not args.verbose, lang=args.lang))
         try:
             run_id = session.start(procedure, args.device, text("summary.operator", args.lang))
-            print(
-                f"campaign run {run_id} on the simulator: stages 1, 2 and 3 for device {args.device} (seed {args.seed})"
-            )
+            print(text("demo.started", args.lang, run=run_id, device=args.device, seed=args.seed))
             result = session.run(procedure, run_id)
         finally:
             bench.close()
         print_summary(store, run_id, args.lang)
-        print(f"\ncampaign: {result.status} in {time.monotonic() - started:.0f} s; results in {shown(database)}")
-        print("protocols:")
+        seconds = f"{time.monotonic() - started:.0f}"
+        status = term("status", result.status, args.lang)
+        print("\n" + text("demo.finished", args.lang, status=status, seconds=seconds, database=shown(database)))
+        print(text("demo.protocols", args.lang))
         for issued in issue_protocols(store, [run_id], out, signer=signer):
-            print(f"  {issued.describe()}")
+            print(f"  {issued.describe(args.lang)}")
     return 0

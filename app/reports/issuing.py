@@ -30,6 +30,7 @@ from app.reports.render import render_html, render_pdf
 from app.reports.runs import stage_run_ids
 from app.reports.signing import SIGNATURE_SUFFIX, Signer
 from app.storage.store import Store
+from drivers.texts import text
 
 if TYPE_CHECKING:
     from app.study.runner import StudyResult
@@ -55,19 +56,31 @@ class Issued:
     replaces: str | None
     signer: str | None
 
-    def describe(self) -> str:
-        what = f"{self.path}: {self.designation} ({self.lang}, {self.format})"
+    def describe(self, lang: str = "en") -> str:
+        """What was issued, in ``lang`` (the terminal's)."""
+        values = {
+            "path": self.path,
+            "designation": self.designation,
+            "protocol_lang": self.lang,
+            "format": self.format,
+            "issued": self.issued,
+            "by": self.issued_by,
+            "replaces": self.replaces,
+            "signer": self.signer,
+            "signature": self.signature_path.name if self.signature_path is not None else "",
+        }
+        what = text("issued.what", lang, **values)
         if not self.new:
-            what += f", the file of record issued {self.issued} by {self.issued_by}, unchanged"
+            what += text("issued.unchanged", lang, **values)
         else:
-            what += f" issued {self.issued} by {self.issued_by}"
+            what += text("issued.new", lang, **values)
             if self.replaces:
-                what += f", an amendment replacing {self.replaces} (the content changed)"
+                what += text("issued.amendment", lang, **values)
         if self.signer is None:
-            return what + "; UNSIGNED: no signing key was configured at its issue (docs/protocols.md)"
+            return what + text("issued.unsigned", lang, **values)
         if self.signature_path is not None:
-            return what + f"; signed by «{self.signer}» (detached CMS: {self.signature_path.name})"
-        return what + f"; signed by «{self.signer}» (PAdES)"
+            return what + text("issued.signed_cms", lang, **values)
+        return what + text("issued.signed_pades", lang, **values)
 
 
 def default_issuer() -> str:
