@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import re
 import shutil
+import subprocess
 
 import pytest
 from pypdf import PdfReader
@@ -38,6 +39,26 @@ def test_cyrillic_intact_and_selectable(pages: dict[str, list[str]]) -> None:
     assert "Калибровка акселерометров и ДУС" in text
     assert "Конец протокола № NPO-2026-0001" in text
     assert "Результаты испытаний относятся только к объекту" in re.sub(r"\s+", " ", text)
+
+
+def pdftotext(path) -> str:
+    done = subprocess.run(["pdftotext", "-layout", str(path), "-"], capture_output=True, text=True, check=True)
+    return " ".join(done.stdout.split())
+
+
+def test_what_a_reader_reads_in_either_language(rendered: Rendered) -> None:
+    """pdftotext's words: symbols typeset, not spelled with underscores; the number once in the running
+    header; the Russian designations beside their English names; no English in the Russian budget."""
+    ru, en = (pdftotext(rendered.paths[(lang, "pdf")]) for lang in ("ru", "en"))
+    for text in (ru, en):
+        assert "u_c" not in text and "_eff" not in text and "ν_" not in text
+        assert "НПО НПО" not in text and "NPO NPO" not in text
+    assert "maquette" not in en and "engineering model" in en
+    assert "rate sensor (ДУС)" in en and "voltmeter X (ЦВX)" in en
+    # the notes are the record's, in the run's language (this campaign ran in Russian)
+    bare = en.replace("(ДУС)", "").replace("sensor, ДУС", "").replace("вольтметр, снимавший сигнал ДУС", "")
+    assert not [bare[m.start() - 60 : m.end() + 20] for m in re.finditer(r"(?<![(\w])ДУС(?! signal)", bare)]
+    assert "10 V range" not in ru and "предел 10 В, на 1 год" in ru
 
 
 def test_the_font_is_embedded(rendered: Rendered) -> None:
