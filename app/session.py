@@ -29,6 +29,7 @@ from app.station import Instruments, Station, open_instruments
 from app.storage.store import IncludedProcedure, InstrumentInfo, RunInfo, Store
 from drivers.errors import DriverError
 from drivers.protocols import Operator
+from drivers.texts import text
 
 
 @dataclass
@@ -86,13 +87,16 @@ def _instrument_infos(bench: Bench, names: tuple[str, ...]) -> list[InstrumentIn
     return infos
 
 
-def overdue_warnings(station: Station, names: tuple[str, ...], today: dt.date | None = None) -> list[str]:
+def overdue_warnings(
+    station: Station, names: tuple[str, ...], lang: str = "en", today: dt.date | None = None
+) -> list[str]:
+    """The instruments whose calibration is overdue, in ``lang`` (the run's: they go into its record)."""
     today = today or dt.date.today()
     warnings = []
     for name in names:
         due = station.instruments[name].calibration_due
         if due is not None and due < today:
-            warnings.append(f"{name}: calibration was due on {due.isoformat()} and has passed")
+            warnings.append(text("engine.overdue", lang, instrument=name, date=due.isoformat()))
     return warnings
 
 
@@ -165,12 +169,13 @@ class Session:
             ),
             _instrument_infos(self.bench, names),
         )
-        warnings = overdue_warnings(self.bench.station, names)
+        lang = self.bench.lang
+        warnings = overdue_warnings(self.bench.station, names, lang)
         if calibration is not None and calibration.override is not None:
-            warnings.append(f"calibration rules overridden by the operator: {calibration.override}")
+            warnings.append(text("engine.calibration_overridden", lang, reason=calibration.override))
         for warning in warnings:
             self.store.log(run_id, "warning", warning)
-            self.bench.operator.show(f"WARNING: {warning}")
+            self.bench.operator.show(text("engine.warning", lang, warning=warning))
         return run_id
 
     def _calibration(

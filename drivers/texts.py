@@ -514,6 +514,10 @@ TEXTS: dict[str, dict[str, str]] = {
         "ru": "{instrument}: срок поверки истёк {date}",
         "en": "{instrument}: its calibration was due on {date} and has passed",
     },
+    "engine.calibration_overridden": {
+        "ru": "правила калибровки отменены оператором: {reason}",
+        "en": "calibration rules overridden by the operator: {reason}",
+    },
     "engine.warning": {"ru": "ВНИМАНИЕ: {warning}", "en": "WARNING: {warning}"},
     # why a series' harmonic fit gave no εN (app.steps.series, app.maths.harmonic)
     "harmonic.failed": {"ru": "гармонический МНК не дал εN: {detail}", "en": "the harmonic fit gave no εN: {detail}"},

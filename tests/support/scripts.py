@@ -26,10 +26,11 @@ DESIGNATIONS = {"ДУС", "ЦВX", "ЦВY", "1Г17", "НПО", "ПТНА", "УП
 
 
 def foreign(text: str, lang: str) -> list[str]:
-    """The words of ``text`` in the other language's script (markup, ``{values}`` and the paths of
-    files, `docs/protocols.md`, left out)."""
+    """The words of ``text`` in the other language's script (markup, ``{values}``, the paths of
+    files, `docs/protocols.md`, and symbols with subscripts, δ_m, left out)."""
     text = re.sub(r"<[^>]+>", " ", text)
     text = re.sub(r"[\w./-]+\.(?:md|yaml|sqlite|pdf|html|svg|csv|json)\b", " ", text)
+    text = re.sub(r"[α-ωΑ-Ω]_[A-Za-z0-9]+", " ", text)  # a symbol with its subscript: δ_m
     if lang == "ru":
         return [
             word
