@@ -1,7 +1,7 @@
 """`pip install .` (not editable) into a new virtual environment, then `npo demo`, `npo report` and
 `npo validate` from a folder outside the repository: everything the package reads at run time
 (procedures, protocol templates, the console's assets, the migrations) ships inside it. Then the
-README's examples, as written, against the demo's database: the first run on the simulator, and the
+README's examples, as written, against the demo's database: the runs on the simulator, and the
 protocols and the history (the protocol `npo report` gives is the demo's, byte for byte).
 
 One install, offline: the new environment sees the project's .venv for the dependencies and the
@@ -24,15 +24,16 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def readme_examples() -> list[str]:
-    """The README's first example on the simulator and its block of protocols and history, as written."""
+    """The README's runs on the simulator that need no one at the keyboard (stage 1, then stage 3 with
+    the calibration it found) and its block of protocols and history, as written."""
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
     simulator = readme.split("### On the simulator", 1)[1]
     protocols = readme.split("## Protocols and the history of calibrations", 1)[1]
     block = re.match(r"\s*((?:    .*\n)+)", protocols)
     assert block, "the README's block of protocols and history"
-    first = re.search(r"^    (npo run .*)$", simulator, re.MULTILINE)
-    assert first, "the README's first run on the simulator"
-    return [first.group(1)] + [line.strip() for line in block.group(1).splitlines()]
+    runs = re.findall(r"^    (npo run .*--operator-sim.*)$", simulator, re.MULTILINE)
+    assert len(runs) >= 2, "the README's runs on the simulator with the simulated operator"
+    return runs + [line.strip() for line in block.group(1).splitlines()]
 
 
 def run(command: list[str], cwd: Path, timeout_s: float = 600) -> str:

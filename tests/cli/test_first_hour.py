@@ -66,6 +66,7 @@ def two_languages(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[
     """One database, the same procedure run in English and then with the default language."""
     folder = tmp_path_factory.mktemp("languages")
     command = ["run", "stage3_kpa5", "--sim", "--operator-sim", "--device", "SN-001", "--operator", "Ivanova"]
+    command += ["--calibration-override", "a trial of the languages, no stage 1 needed"]
     languages = (["--lang", "en"], [])
     runs = [npo(*command, "--db", "npo.sqlite", "--quiet", *ONE_POSITION, *lang, cwd=folder) for lang in languages]
     return folder, runs

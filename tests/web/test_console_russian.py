@@ -32,6 +32,7 @@ def russian(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
     english = subprocess.run(
         [sys.executable, "-m", "app.cli.main", "run", "stage3_kpa5", "--sim", "--operator-sim", "--lang", "en"]
         + ["--device", "SN-001", "--operator", "Ivanova", "--db", str(db), "--quiet"]
+        + ["--calibration-override", "a trial of the languages, no stage 1 needed"]
         + [f"--param={name}={value}" for name, value in ONE_POSITION.items()],
         cwd=ROOT,
         capture_output=True,
@@ -67,6 +68,7 @@ def test_a_russian_run_on_a_database_with_an_english_one(russian: Server, page: 
     assert_russian(page, "the start page")
     page.fill("#device", "SN-001")
     page.fill("#operator", "Иванова")
+    page.fill("#calibration-override", "проверка языков, без этапа 1")
     page.click("details.params summary")
     for name, value in ONE_POSITION.items():
         page.fill(f"#param-{name}", value)
