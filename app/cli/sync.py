@@ -14,7 +14,7 @@ from app.storage.journal import sync
 def register(commands: argparse._SubParsersAction) -> None:
     syncing = commands.add_parser("sync", help="forward a station's journal to the lab's server")
     syncing.add_argument("--journal", required=True, metavar="FILE", help="the station's journal")
-    add_db(syncing)
+    add_db(syncing, writes=True)
     syncing.set_defaults(handler=_sync)
 
 

@@ -18,7 +18,9 @@ LATIN_IN_RUSSIAN = {
     "OX", "OY", "OZ", "SA1", "K_a", "g0", "sin", "Guide",
     # standards, formats and the commands a text names
     "ISO", "IEC", "GUM", "WGS", "PDF", "HTML", "PAdES", "CMS", "SHA", "p7s", "YAML", "CSV", "A", "B",
-    "npo", "report", "verify", "users", "add", "Enter", "Ctrl", "C", "HP", "rev",
+    "npo", "report", "verify", "users", "add", "serve", "Enter", "Ctrl", "C", "HP", "rev", "TLS",
+    # the protocol numbers, Latin in both languages (NPO-2026-0001)
+    "NPO",
 }  # fmt: skip
 DESIGNATIONS = {"ДУС", "ЦВX", "ЦВY", "1Г17", "НПО", "ПТНА", "УПДУС", "ПТНД"} | {
     f"{name}_{axis}" for name in ("ПТНА", "УПДУС", "ПТНД") for axis in "XY"
@@ -31,6 +33,7 @@ def foreign(text: str, lang: str) -> list[str]:
     text = re.sub(r"<[^>]+>", " ", text)
     text = re.sub(r"[\w./-]+\.(?:md|yaml|sqlite|pdf|html|svg|csv|json)\b", " ", text)
     text = re.sub(r"[α-ωΑ-Ω]_[A-Za-z0-9]+", " ", text)  # a symbol with its subscript: δ_m
+    text = re.sub(r"(?<!\w)--[a-z][a-z-]*", " ", text)  # a command's option: --certfile
     if lang == "ru":
         return [
             word

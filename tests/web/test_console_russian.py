@@ -104,6 +104,9 @@ def test_a_russian_run_on_a_database_with_an_english_one(russian: Server, page: 
         page.goto(f"{russian.url}{path}")
         assert_russian(page, path)
     page.goto(f"{russian.url}/runs/{run_id}")
+    page.click("#protocol-issue")
+    page.wait_for_selector("#protocol-designation")
+    assert_russian(page, "the issued protocol's run page")
     with page.expect_download() as download:
         page.click("#protocol-pdf")
     pdf = Path(download.value.path())
