@@ -71,8 +71,8 @@ class Console:
         session = current_session(request)
         lang = lang_of(request)
 
-        def t(key: str) -> str:
-            return i18n.text(key, lang)
+        def t(key: str, **shown: object) -> str:
+            return i18n.text(key, lang, **shown)
 
         active = self.manager.active
         return {

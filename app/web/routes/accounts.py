@@ -11,7 +11,7 @@ from fastapi.responses import RedirectResponse, Response
 from starlette.concurrency import run_in_threadpool
 
 from app.web import i18n
-from app.web.console import checked_form, console_of, current_session, lang_of, session_of
+from app.web.console import checked_form, console_of, current_session, session_of
 from app.web.security import safe_next
 
 router = APIRouter()
@@ -49,8 +49,17 @@ async def login(request: Request) -> Response:
     address = request.client.host if request.client else ""
     locked_s = console.throttle.retry_after_s(name, address)
     if locked_s is not None:
-        message = i18n.text("signin.locked", lang_of(request)).format(minutes=math.ceil(locked_s / 60))
-        page = console.page(request, "login.html", status=429, next=target, error=message, name=name, no_accounts=False)
+        minutes = math.ceil(locked_s / 60)
+        page = console.page(
+            request,
+            "login.html",
+            status=429,
+            next=target,
+            error="signin.locked",
+            error_values={"minutes": minutes},
+            name=name,
+            no_accounts=False,
+        )
         page.headers["Retry-After"] = str(locked_s)
         return page
     user = await run_in_threadpool(console.manager.accounts.verify, name, password)
