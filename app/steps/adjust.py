@@ -83,7 +83,7 @@ def reestablish(stored: StoredState, ctx: Context) -> str:
     device's knobs), else the operator confirms nobody has turned them since (declined: the run stops)."""
     trims = ctx.trims()
     data = stored.state.data
-    label = RESISTORS.get(data["resistor"], data["resistor"])
+    label = term("resistor", data["resistor"], ctx.lang)
     if "instrument" in data and isinstance(trims, Restorable):
         trims.reestablish(data["instrument"])
         return TRIMS
