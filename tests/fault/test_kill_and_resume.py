@@ -131,7 +131,7 @@ def kill_and_resume(
                 )
                 assert json.loads(listing.stdout)[0]["status"] == "interrupted"
                 shown = subprocess.run([NPO, "runs", "show", "1", "--db", str(db)], capture_output=True, text=True)
-                assert shown.stdout.splitlines()[0].endswith(" · interrupted"), shown.stdout + shown.stderr
+                assert " · interrupted · " in shown.stdout.splitlines()[0], shown.stdout + shown.stderr
             command = resume
         with Store(db) as store:
             ended = store.show_run(1)["status"] == "passed"
