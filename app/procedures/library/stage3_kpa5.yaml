@@ -11,7 +11,7 @@ description:
     (масштаб и нуль каждого акселерометра). В каждом положении стенда (Ψ, Θ, Φ): SA1 в «a», отсчёты
     ЦВX, ЦВY, вычисление Θ и Φ; SA1 в «ω»,
     вращение платформы в обе стороны, εN; вычисление Ψ и сравнение с установками стенда. Ψ отвергается,
-    если амплитуда ДУС в серии меньше dus_signal_multiple × (гистерезис + шум) или если проекция
+    если амплитуда ДУС в серии меньше заданной кратности (гистерезиса + шума) или если проекция
     скорости вращения Земли, которую она показывает (амплитуда × масштаб канала Y ДУС по калибровке),
     ниже порога или расходится с проекцией выбранного корня более чем на 20 %.
   en: >-
@@ -20,7 +20,7 @@ description:
     calibration (each accelerometer's scale and zero). In each stand position (Ψ, Θ, Φ): SA1 to «a»,
     read the voltmeters X (ЦВX) and Y (ЦВY), compute Θ and Φ; SA1 to
     «ω», rotate the platform both ways, εN; compute Ψ and compare with the stand's settings. Ψ is
-    refused when the rate sensor (ДУС) amplitude the series saw is below dus_signal_multiple × (hysteresis + noise),
+    refused when the rate sensor (ДУС) amplitude the series saw is below the given multiple of (hysteresis + noise),
     or when the Earth-rate projection it shows (amplitude × the calibrated scale of its channel Y) is below the
     threshold or disagrees with the chosen root's by more than 20 %.
 instruments: [voltmeter_x, voltmeter_y, sa1, platform, stand]
@@ -43,7 +43,7 @@ parameters:
     unit: (°/h)/V
     title:
       ru: "Номинальный масштаб ДУС (только без калибровки, по решению оператора)"
-      en: "Nominal ДУС scale (only without a calibration, on the operator's override)"
+      en: "Nominal rate sensor (ДУС) scale (only without a calibration, on the operator's override)"
   comparator_hysteresis_v:
     value: 0.05
     unit: V
@@ -51,12 +51,12 @@ parameters:
   dus_noise_v:
     value: 0.001
     unit: V
-    title: {ru: "Шум сигнала ДУС (СКЗ)", en: "The ДУС signal's noise (rms)"}
+    title: {ru: "Шум сигнала ДУС (СКЗ)", en: "The rate sensor (ДУС) signal's noise (rms)"}
   dus_signal_multiple:
     value: 3
     title:
       ru: "Наименьшая амплитуда ДУС в долях (гистерезис + шум)"
-      en: "The least ДУС amplitude, in multiples of hysteresis plus noise"
+      en: "The least rate sensor (ДУС) amplitude, in multiples of hysteresis plus noise"
   tilt_limit_deg:
     value: 20
     unit: deg
