@@ -539,6 +539,10 @@ TEXTS: dict[str, dict[str, str]] = {
         "en": "direction {direction}: the amplitude {amplitude_v} is within three of its uncertainties "
         "({u_amplitude_v}): the signal is lost in the noise",
     },
+    "harmonic.no_amplitude": {
+        "ru": "амплитуда ДУС не определена: ни в одном направлении отсчёты не покрывают оборот с пропусками меньше {gap}",
+        "en": "no rate sensor (ДУС) amplitude: neither direction's readings cover the circle with gaps under {gap}",
+    },
     "harmonic.voltmeter_failed": {
         "ru": "вольтметр, снимавший сигнал ДУС, отказал: {error}",
         "en": "the sampling voltmeter failed: {error}",

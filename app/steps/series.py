@@ -32,6 +32,7 @@ from app.procedures.model import Step
 from app.steps.kind import Checker, Context, LiveView, Outcome, Produced, Scope, StepKind
 from app.storage.store import StepRecord
 from drivers.protocols import ComparatorEvent, SeriesProgress
+from drivers.texts import text
 from drivers.vocabulary import VOLTMETERS
 
 FIELDS = frozenset(
@@ -151,9 +152,7 @@ def run(occurrence: Occurrence, ctx: Context) -> Outcome:
     units.update({key: "V" for key in produced if key.endswith("_v")})
     note = series.problem or ""
     if series.sampling is not None and amplitude is None:
-        missing = (
-            f"no ДУС amplitude: neither direction's readings cover the circle with gaps under {COVERAGE_GAP_DEG:g}°"
-        )
+        missing = text("harmonic.no_amplitude", ctx.lang, gap=f"{COVERAGE_GAP_DEG:g}°")
         note = f"{note}; {missing}" if note else missing
     return Outcome(StepRecord("passed", events=rows, readings=readings, note=note), produced, units)
 

@@ -56,7 +56,9 @@ def test_what_a_reader_reads_in_either_language(rendered: Rendered) -> None:
     assert "maquette" not in en and "engineering model" in en
     assert "rate sensor (ДУС)" in en and "voltmeter X (ЦВX)" in en
     # the notes are the record's, in the run's language (this campaign ran in Russian)
-    bare = en.replace("(ДУС)", "").replace("sensor, ДУС", "").replace("вольтметр, снимавший сигнал ДУС", "")
+    bare = en.replace("(ДУС)", "").replace("sensor, ДУС", "")
+    for note in ("вольтметр, снимавший сигнал ДУС", "амплитуда ДУС не определена"):
+        bare = bare.replace(note, "")
     assert not [bare[m.start() - 60 : m.end() + 20] for m in re.finditer(r"(?<![(\w])ДУС(?! signal)", bare)]
     assert "10 V range" not in ru and "предел 10 В, на 1 год" in ru
 
