@@ -642,12 +642,18 @@ def _check_complete() -> None:
             raise AssertionError(
                 f"the terms '{kind}' differ between ru and en: {sorted(set(table['ru']) ^ set(table['en']))}"
             )
-    for key, variants in TEXTS.items():
+    check_catalogue(TEXTS, "the text")
+
+
+def check_catalogue(texts: Mapping[str, Mapping[str, str]], what: str) -> None:
+    """Every text of ``texts`` in both languages with the same ``{values}``; ``what`` names the catalogue
+    in the error (the console's has its own)."""
+    for key, variants in texts.items():
         if set(variants) != set(LANGS):
-            raise AssertionError(f"the text '{key}' is not in both languages")
+            raise AssertionError(f"{what} '{key}' is not in both languages")
         fields = [{name for _, name, _, _ in string.Formatter().parse(variants[lang]) if name} for lang in LANGS]
         if fields[0] != fields[1]:
-            raise AssertionError(f"the text '{key}' has different values in ru and en: {sorted(fields[0] ^ fields[1])}")
+            raise AssertionError(f"{what} '{key}' has different values in ru and en: {sorted(fields[0] ^ fields[1])}")
 
 
 _check_complete()

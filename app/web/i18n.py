@@ -4,9 +4,9 @@ catalogue's (`drivers.texts`), and the engine's prompts come in the run's langua
 
 from __future__ import annotations
 
-import string
+from drivers.texts import LANGS, check_catalogue, language
 
-from drivers.texts import LANGS, language
+__all__ = ["LANGS", "TEXTS", "language", "text"]
 
 TEXTS: dict[str, dict[str, str]] = {
     "app": {"ru": "Пульт оператора НПО", "en": "NPO operator console"},
@@ -245,17 +245,7 @@ TEXTS: dict[str, dict[str, str]] = {
 }
 
 
-def _check_complete() -> None:
-    """Every text in both languages with the same ``{values}``: checked at import."""
-    for key, variants in TEXTS.items():
-        if set(variants) != set(LANGS):
-            raise AssertionError(f"the console text '{key}' is not in both languages")
-        fields = [{n for _, n, _, _ in string.Formatter().parse(variants[lang]) if n} for lang in LANGS]
-        if fields[0] != fields[1]:
-            raise AssertionError(f"the console text '{key}' has different values in ru and en")
-
-
-_check_complete()
+check_catalogue(TEXTS, "the console text")
 
 
 def text(key: str, lang: str, **values: object) -> str:
