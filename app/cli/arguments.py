@@ -64,6 +64,16 @@ def add_station_id(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_journal(parser: argparse.ArgumentParser) -> None:
+    """``--journal FILE``: where a station writing to a lab server commits its results first."""
+    parser.add_argument(
+        "--journal",
+        metavar="FILE",
+        help="with --db URL: the station's journal, where results are committed first and held while the "
+        "server cannot be reached (default: npo-journal-STATION_ID.sqlite beside the station file)",
+    )
+
+
 LANG_HELP = "ru or en (default: the station's lang, else ru)"
 
 

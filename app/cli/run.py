@@ -10,7 +10,15 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from app.cli.arguments import LANG_HELP, add_db, add_station_id, database_to_write, existing_database, run_language
+from app.cli.arguments import (
+    LANG_HELP,
+    add_db,
+    add_journal,
+    add_station_id,
+    database_to_write,
+    existing_database,
+    run_language,
+)
 from app.cli.progress import TerminalProgress
 from app.cli.tables import print_table, table_lines
 from app.errors import NpoError
@@ -22,7 +30,7 @@ from app.session import Bench, Session, resumable, trims
 from app.simulator import simulated_operator, simulator_process
 from app.station import load_station, named
 from app.storage.connection import is_server, shown
-from app.storage.journal import JournaledStore, default_journal
+from app.storage.journal import JournaledStore, default_journal, station_store
 from app.storage.store import Store, count_states
 from drivers.operator import TerminalOperator
 from drivers.texts import limits, number, quantity
@@ -40,12 +48,7 @@ def _add_bench(parser: argparse.ArgumentParser, required: bool) -> None:
     )
     parser.add_argument("--seed", type=int, default=1, help="with --sim: the simulator's seed (default 1)")
     add_station_id(parser)
-    parser.add_argument(
-        "--journal",
-        metavar="FILE",
-        help="with --db URL: the station's journal, where results are committed first and held while the "
-        "server cannot be reached (default: npo-journal-STATION_ID.sqlite beside the station file)",
-    )
+    add_journal(parser)
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -184,14 +187,14 @@ def results_store(args: argparse.Namespace, *, writes: bool) -> Store:
         return Store(location)
     station = named(load_station(args.station), args.station_id) if args.station else None
     station_id = station.station_id if station is not None else args.station_id
-    if station_id is None:
-        raise NpoError(
-            "a station writing to a lab server needs a name: station_id: in its station file, or --station-id NAME"
-        )
-    journal = (
-        Path(args.journal) if args.journal else default_journal(station.source if station else "", station_id, args.sim)
-    )
-    return JournaledStore(journal, str(location), station_id, report=_say)
+    return station_store(location, station_id, journal_path(args, station.source if station else "", station_id), _say)
+
+
+def journal_path(args: argparse.Namespace, station_source: str, station_id: str | None) -> Path:
+    """``--journal``, else the station's default journal (`npo run`, `npo resume`, `npo serve`)."""
+    if args.journal:
+        return Path(args.journal)
+    return default_journal(station_source, station_id or "unnamed", args.sim)
 
 
 def _say(message: str) -> None:

@@ -29,10 +29,11 @@ from pathlib import Path
 from types import FrameType
 from typing import TYPE_CHECKING, Any
 
-from app.cli.arguments import LANG_HELP, add_db, add_station_id, database_to_write, run_language
+from app.cli.arguments import LANG_HELP, add_db, add_journal, add_station_id, database_to_write, run_language
 from app.errors import NpoError
 from app.station import load_station, named
-from app.storage.connection import shown
+from app.storage.connection import is_server, shown
+from app.storage.journal import default_journal
 
 if TYPE_CHECKING:
     import uvicorn
@@ -59,6 +60,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     )
     add_db(serve, writes=True)
     add_station_id(serve)
+    add_journal(serve)
     serve.add_argument(
         "--host", default="127.0.0.1", help="the address to listen on (default 127.0.0.1; any other needs sign-in)"
     )
@@ -173,6 +175,18 @@ def _serve(args: argparse.Namespace) -> int:
         else:
             station_file = Path(args.station)
         station = named(load_station(station_file), args.station_id)
+        journal = None
+        if is_server(db):
+            if station.station_id is None:
+                raise NpoError(
+                    "a station writing to a lab server needs a name: station_id: in its station file, "
+                    "or --station-id NAME"
+                )
+            journal = (
+                Path(args.journal)
+                if args.journal
+                else default_journal(args.station or "", station.station_id, args.sim)
+            )
         signer = configured_signer(station.signing)
         sock = listening_socket(args.host, args.port)
         stack.callback(sock.close)
@@ -186,12 +200,13 @@ def _serve(args: argparse.Namespace) -> int:
             lang=lang,
             hosts=HostPolicy.serving(args.host, port, args.allowed_host),
             signer=signer,
+            journal=journal,
         )
         server = console_server(console, tls)
         address = f"[{host}]" if ":" in host else host
         sign_in = "operators sign in" if console.require_sign_in else "no sign-in (loopback)"
         print(
-            f"npo serve: the console is at {'https' if tls else 'http'}://{address}:{port}/ ({sign_in}; results in {shown(db)}; "
+            f"npo serve: the console is at {'https' if tls else 'http'}://{address}:{port}/ ({sign_in}; results in {shown(db)}{f' through {journal}' if journal else ''}; "
             f"{'simulator' if args.sim else station.source}); Ctrl-C stops it",
             flush=True,
         )

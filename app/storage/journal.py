@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from app.errors import NpoError
-from app.storage.connection import Connection, StorageError, connect, shown, transaction
+from app.storage.connection import Connection, StorageError, connect, is_server, shown, transaction
 from app.storage.store import (
     Calibration,
     Established,
@@ -62,17 +62,27 @@ class JournaledStore(Store):
     """The station's store when its results go to a server: reads and writes the journal, and every
     write is also a record the `Forwarder` takes to the server."""
 
-    def __init__(self, journal: str | Path, server: str, station_id: str, report: Report | None = None) -> None:
+    def __init__(
+        self,
+        journal: str | Path,
+        server: str,
+        station_id: str,
+        report: Report | None = None,
+        forwarder: Forwarder | None = None,
+    ) -> None:
+        """``forwarder``: one that outlives this store (the console's, for all its runs), else its own."""
         super().__init__(Path(journal))
         assert isinstance(self.conn, sqlite3.Connection), "a journal is a SQLite file"
         self.conn.executescript(journal_schema())
         self.server = server
         self.station_id = station_id
-        self.forwarder = Forwarder(Path(journal), server, report)
+        self._owns_forwarder = forwarder is None
+        self.forwarder = forwarder if forwarder is not None else Forwarder(Path(journal), server, report)
 
     def close(self) -> None:
         try:
-            self.forwarder.close()
+            if self._owns_forwarder:
+                self.forwarder.close()
         finally:
             super().close()
 
@@ -186,6 +196,31 @@ class JournaledStore(Store):
             "SELECT server_id FROM journal WHERE operation = 'create_run' AND local_id = ?", (run_id,)
         ).fetchone()
         return None if row is None or row[0] is None else int(row[0])
+
+
+def station_store(
+    location: str | Path,
+    station_id: str | None,
+    journal: Path,
+    report: Report | None = None,
+    forwarder: Forwarder | None = None,
+) -> Store:
+    """Where a station writes its runs (`npo run`, `npo resume`, the console): a results file itself,
+    a lab server through the station's journal (store and forward)."""
+    if not is_server(location):
+        return Store(location)
+    if station_id is None:
+        raise NpoError(
+            "a station writing to a lab server needs a name: station_id: in its station file, or --station-id NAME"
+        )
+    return JournaledStore(journal, str(location), station_id, report=report, forwarder=forwarder)
+
+
+def station_forwarder(journal: Path, server: str, report: Report | None = None) -> Forwarder:
+    """A forwarder of the journal for as long as its owner lives (the console's), the journal made first."""
+    with Store(journal) as store:
+        store.conn.executescript(journal_schema())
+    return Forwarder(journal, server, report)
 
 
 JOURNALED = ("create_run", "claim_run", "finish_run", "interrupt_run", "log", "record_step", "restart_group")

@@ -78,14 +78,19 @@ def check_password(password: str) -> str:
 
 
 class Accounts:
-    """Users and the console's records, on a connection of their own to the results database."""
+    """Users and the console's records, on connections of their own: the users in the results
+    database, who did what in ``records`` (the station's journal when its runs go to a lab server:
+    they name the journal's runs and steps), by default the same."""
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, records: str | Path | None = None) -> None:
         self.path: Path | str = path if is_server(path) else Path(path)
         self.conn = connect(self.path)
+        self.records = self.conn if records is None else connect(Path(records))
         self._lock = threading.Lock()
 
     def close(self) -> None:
+        if self.records is not self.conn:
+            self.records.close()
         self.conn.close()
 
     def __enter__(self) -> Self:
@@ -94,25 +99,26 @@ class Accounts:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def _write(self, sql: str, args: Iterable[Any] = (), many: bool = False) -> None:
+    def _write(self, sql: str, args: Iterable[Any] = (), many: bool = False, *, records: bool = False) -> None:
+        conn = self.records if records else self.conn
         with self._lock:
             try:
-                begin(self.conn)
+                begin(conn)
                 if many:
-                    self.conn.executemany(sql, args)  # type: ignore[arg-type]
+                    conn.executemany(sql, args)  # type: ignore[arg-type]
                 else:
-                    self.conn.execute(sql, tuple(args))
-                self.conn.execute("COMMIT")
+                    conn.execute(sql, tuple(args))
+                conn.execute("COMMIT")
             except IntegrityError:
-                rollback(self.conn)
+                rollback(conn)
                 raise
             except DatabaseError as error:
-                rollback(self.conn)
+                rollback(conn)
                 raise StorageError(f"{shown(self.path)}: the results database refused the write ({error})") from None
 
-    def _read(self, sql: str, args: Iterable[Any] = ()) -> list[Row]:
+    def _read(self, sql: str, args: Iterable[Any] = (), *, records: bool = False) -> list[Row]:
         with self._lock:
-            return self.conn.execute(sql, tuple(args)).fetchall()
+            return (self.records if records else self.conn).execute(sql, tuple(args)).fetchall()
 
     # ------------------------------------------------------------------ users
     def add_user(self, name: str, password: str) -> None:
@@ -171,6 +177,7 @@ class Accounts:
             "INSERT INTO console_actions (run_id, path, user_name, signed_in, action, detail, at) "
             "VALUES (?, ?, ?, ?, ?, ?, ?)",
             (run_id, path, user, int(signed_in), action, detail, now_iso()),
+            records=True,
         )
 
     def record_step_users(
@@ -179,7 +186,9 @@ class Accounts:
         """Who did the latest attempt of the step ``path``: those who answered it, else the one
         attending. The step's id, or None when the step is not recorded."""
         rows = self._read(
-            "SELECT id FROM steps WHERE run_id = ? AND path = ? ORDER BY attempt DESC LIMIT 1", (run_id, path)
+            "SELECT id FROM steps WHERE run_id = ? AND path = ? ORDER BY attempt DESC LIMIT 1",
+            (run_id, path),
+            records=True,
         )
         if not rows:
             return None
@@ -190,6 +199,7 @@ class Accounts:
             "ON CONFLICT (step_id, user_name) DO UPDATE SET signed_in = excluded.signed_in, answers = excluded.answers",
             [(step_id, user, int(signed_in), count) for user, count in people.items()],
             many=True,
+            records=True,
         )
         return step_id
 
@@ -200,6 +210,7 @@ class Accounts:
             "SELECT u.step_id, u.user_name, u.signed_in, u.answers FROM step_users u "
             "JOIN steps s ON s.id = u.step_id WHERE s.run_id = ? ORDER BY u.step_id, u.user_name",
             (run_id,),
+            records=True,
         ):
             found.setdefault(int(row["step_id"]), []).append(
                 {"user": row["user_name"], "signed_in": bool(row["signed_in"]), "answers": row["answers"]}
@@ -212,5 +223,6 @@ class Accounts:
             for r in self._read(
                 "SELECT path, user_name, signed_in, action, detail, at FROM console_actions WHERE run_id = ? ORDER BY id",
                 (run_id,),
+                records=True,
             )
         ]

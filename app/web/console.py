@@ -25,6 +25,7 @@ from app.station import Station
 from app.storage.store import Store, count_states
 from app.web import i18n
 from app.web.hosts import HostPolicy
+from app.web.lab import Lab
 from app.web.limits import FieldTooLong, check_fields
 from app.web.pages import environment, fmt_seconds
 from app.web.runs import Actor, RunManager
@@ -49,15 +50,19 @@ class Console:
     throttle: SignInThrottle = field(default_factory=SignInThrottle)
     signer: Signer | None = None
     """Signs the protocols the console issues (the station's signing: section; None: unsigned)."""
+    journal: Path | None = None
+    """With a lab server's URL: the station's journal, its runs written through it (`app.web.lab`)."""
     closing: threading.Event = field(init=False, default_factory=threading.Event)
     """Set when the server shuts down: the event streams end."""
+    lab: Lab = field(init=False)
     manager: RunManager = field(init=False)
     sessions: Sessions = field(init=False)
     env: jinja2.Environment = field(init=False)
     _procedures: dict[str, Procedure] = field(init=False, default_factory=dict)
 
     def __post_init__(self) -> None:
-        self.manager = RunManager(self.db_path, self.station, operator_sim=self.operator_sim)
+        self.lab = Lab(self.db_path, self.station.station_id, self.journal)
+        self.manager = RunManager(self.db_path, self.station, operator_sim=self.operator_sim, lab=self.lab)
         self.sessions = Sessions(self.lang)
         self.env = environment()
 
@@ -83,6 +88,7 @@ class Console:
             "user": session.user if session is not None else None,
             "console": self,
             "active_run": active.run_id if active else None,
+            "held": self.lab.held(),
             "fmt_seconds": lambda s: fmt_seconds(s, lang),
             "term": lambda kind, key: texts.term(kind, key, lang),
             "qty": lambda value, unit: texts.quantity(value, unit, lang, "\u00a0"),
@@ -135,16 +141,22 @@ class Console:
             for config in self.station.instruments.values()
         ]
 
-    def run_info(self, run_id: int) -> dict[str, Any]:
-        """A stored run with its stages (a campaign's), their final states and who did each step."""
-        with Store(self.db_path) as store:
+    def run_info(self, run_id: int, *, lab: bool = False) -> dict[str, Any]:
+        """A stored run with its stages (a campaign's), their final states and who did each step: one
+        of the station's, or with ``lab`` one of the laboratory's by the server's id (`app.web.lab`)."""
+        with Store(self.lab.server if lab else self.lab.records) as store:
             info = store.show_run(run_id)
             info["children"] = [store.show_run(child) for child in info["child_runs"]]
             info["final_states"] = {r: store.final_states(r) for r in [run_id, *info["child_runs"]]}
-        info["who"] = self.manager.accounts.step_users(run_id)
-        for child in info["children"]:
+        info["lab"] = lab
+        info["who"] = {} if lab else self.manager.accounts.step_users(run_id)
+        for child in [] if lab else info["children"]:
             info["who"].update(self.manager.accounts.step_users(child["run_id"]))
         return info
+
+    def where_of(self, info: dict[str, Any]) -> Path | str:
+        """The database a run's page was read from."""
+        return self.lab.server if info.get("lab") else self.lab.records
 
     def results_of(self, info: dict[str, Any], lang: str | None = None) -> dict[str, Any]:
         """The run's checks and its steps' counts; with ``lang`` (a finished run's page) also the
@@ -157,15 +169,15 @@ class Console:
             "checks": checks,
             "counts": counts,
             "failed": sum(1 for c in checks if c["verdict"] == "fail"),
-            "constants": self._constants(runs) if lang else [],
-            "stages": [self._stage(r, lang) for r in (info["children"] or [info])] if lang else [],
+            "constants": self._constants(runs, self.where_of(info)) if lang else [],
+            "stages": [self._stage(r, lang, self.where_of(info)) for r in (info["children"] or [info])] if lang else [],
         }
 
-    def _constants(self, runs: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    def _constants(self, runs: list[dict[str, Any]], db: Path | str) -> list[dict[str, Any]]:
         """The calibration constants found (stage 1): each sensor's zero and scale before and after
         trimming, with U (k = 2) from the stored standard uncertainty."""
         found: dict[tuple[str, str], dict[str, Any]] = {}
-        with Store(self.db_path) as store:
+        with Store(db) as store:
             for run in runs:
                 for record in store.calibration_records(run["run_id"]):
                     row = found.setdefault(
@@ -176,10 +188,10 @@ class Console:
                     row[record["phase"]] = (record["value"], None if u is None else COVERAGE * u)
         return list(found.values())
 
-    def _stage(self, run: dict[str, Any], lang: str) -> dict[str, Any]:
+    def _stage(self, run: dict[str, Any], lang: str, db: Path | str) -> dict[str, Any]:
         """A stage's checks by condition: the checks of each iteration of its top-level loop together,
         labelled with the loop's values, the steps outside a loop first."""
-        with Store(self.db_path) as store:
+        with Store(db) as store:
             stage = load_stage_run(store, run["run_id"])
         titles = {
             step.id: step.title.get(lang)
@@ -206,6 +218,19 @@ class Console:
             "checks": sum(len(g["checks"]) for g in listed),
             "failed": sum(g["failed"] for g in listed),
         }
+
+    def protocol_of(self, run_id: int, lang: str, *, lab: bool = False) -> tuple[Path | str, int]:
+        """Where the protocol of a run is issued and read, and the run's id there: the server's, of
+        the station's run once the server holds every record of it and its stages (`app.web.lab`)."""
+        if lab or not self.lab.journaled:
+            return self.lab.server, run_id
+        with Store(self.lab.records) as store:
+            runs = store.campaign_runs(run_id)
+        held = self.lab.held_of(runs)
+        on_server = self.lab.on_server(run_id)
+        if held or on_server is None:
+            raise NpoError(i18n.text("lab.run_held", lang, run_id=run_id, count=held))
+        return self.lab.server, on_server
 
     def live_of(self, run_id: int) -> dict[str, Any] | None:
         """The live run's snapshot, if it is ``run_id``."""

@@ -145,6 +145,41 @@ TEXTS: dict[str, dict[str, str]] = {
     "col.started": {"ru": "Начат", "en": "Started"},
     "col.finished": {"ru": "Окончен", "en": "Finished"},
     "col.date": {"ru": "Дата", "en": "Date"},
+    "col.station": {"ru": "Станция", "en": "Station"},
+    "lab.held": {
+        "ru": "Результаты хранятся локально в журнале станции ({count} записей): сервер результатов недоступен. "
+        "Прогон продолжается; записи будут переданы, когда сервер вернётся.",
+        "en": "Results are held locally in the station's journal ({count} records): the results server cannot be "
+        "reached. The run goes on; the records are forwarded when the server returns.",
+    },
+    "lab.held_chip": {"ru": "в журнале станции", "en": "held locally"},
+    "lab.run_on_server": {"ru": "На сервере результатов: прогон {run}.", "en": "On the results server: run {run}."},
+    "lab.run_partly_on_server": {
+        "ru": "На сервере результатов: прогон {run}; ещё {count} записей в журнале станции.",
+        "en": "On the results server: run {run}; {count} more records held in the station's journal.",
+    },
+    "lab.run_not_on_server": {
+        "ru": "Ещё не на сервере результатов: {count} записей в журнале станции.",
+        "en": "Not on the results server yet: {count} records held in the station's journal.",
+    },
+    "lab.run_of_lab": {
+        "ru": "Прогон другой станции лаборатории, с сервера результатов.",
+        "en": "A run of another station of the laboratory, from the results server.",
+    },
+    "lab.run_held": {
+        "ru": "Прогон {run_id} ещё не весь на сервере результатов ({count} записей в журнале станции): протокол "
+        "оформляется с сервера, когда записи будут переданы.",
+        "en": "Run {run_id} is not all on the results server yet ({count} records held in the station's journal): "
+        "its protocol is issued from the server once they are forwarded.",
+    },
+    "lab.unreachable_list": {
+        "ru": "Сервер результатов недоступен: показаны только прогоны этой станции.",
+        "en": "The results server cannot be reached: only this station's runs are shown.",
+    },
+    "lab.unreachable_history": {
+        "ru": "Сервер результатов недоступен: показаны только калибровки этой станции.",
+        "en": "The results server cannot be reached: only this station's calibrations are shown.",
+    },
     "col.sensor": {"ru": "Датчик", "en": "Sensor"},
     "col.phase": {"ru": "Фаза", "en": "Phase"},
     "col.uncertainty": {"ru": "Неопределённость", "en": "Uncertainty"},

@@ -42,6 +42,7 @@ from app.steps.registry import KINDS
 from app.storage.connection import is_server
 from app.storage.store import FINISHED_STATES, Store
 from app.web.accounts import Accounts
+from app.web.lab import Lab
 from app.web.operator import ServerStopping, Verdict, WebOperator
 from drivers.operator import Question
 
@@ -219,14 +220,19 @@ class RunManager:
     """One station, one active run. On a simulator's station (`npo sim`, `npo serve --sim`),
     ``operator_sim`` lets the simulated operator answer instead of the browser."""
 
-    def __init__(self, db_path: str | Path, station: Station, *, operator_sim: bool = False) -> None:
+    def __init__(
+        self, db_path: str | Path, station: Station, *, operator_sim: bool = False, lab: Lab | None = None
+    ) -> None:
+        """``lab``: where the runs are written (a lab server's through the station's journal), by default
+        the results file ``db_path`` itself."""
         self.db_path: Path | str = db_path if is_server(db_path) else Path(db_path)
+        self.lab = lab if lab is not None else Lab(self.db_path, station.station_id)
         self.station = station
         self.simulated = sim_control_config(station) is not None
         self.operator_sim = operator_sim
         if operator_sim and not self.simulated:
             raise NpoError(f"{station.source}: a simulated operator needs a simulator's station (npo sim or --sim)")
-        self.accounts = Accounts(self.db_path)
+        self.accounts = Accounts(self.db_path, self.lab.journal)
         self.live: LiveRun | None = None
         self.stopping = False
         self._sim_trimmed = False
@@ -322,7 +328,7 @@ class RunManager:
         with self._lock:
             self._check_free()
             self._prepare_simulator(procedure)
-            store = Store(self.db_path)
+            store = self.lab.open_store()
             operator = self._operator(lang)
             bench = Bench(self.station, operator, lang)
             controls = Controls()
@@ -342,7 +348,7 @@ class RunManager:
     def resume(self, run_id: int, actor: Actor) -> int:
         with self._lock:
             self._check_free()
-            store = Store(self.db_path)
+            store = self.lab.open_store()
             try:
                 procedure = resumable(store, run_id)
                 row = store.run_row(run_id)
@@ -575,6 +581,7 @@ class RunManager:
         if live is not None and live.thread is not None:
             live.thread.join(timeout_s)
         self.accounts.close()
+        self.lab.close()
 
     # ------------------------------------------------------------------ for the pages
     def snapshot(self) -> dict[str, Any] | None:

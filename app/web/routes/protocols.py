@@ -3,6 +3,8 @@ POST issues it."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from fastapi import APIRouter, HTTPException, Request
 from fastapi.responses import Response
 from starlette.concurrency import run_in_threadpool
@@ -18,10 +20,20 @@ MEDIA = {"html": "text/html; charset=utf-8", "pdf": "application/pdf", "html.p7s
 
 @router.get("/runs/{run_id}/protocol.{fmt}")
 def protocol(request: Request, run_id: int, fmt: str, download: int = 0) -> Response:
+    return _protocol(request, run_id, fmt, download, lab=False)
+
+
+@router.get("/lab/runs/{run_id}/protocol.{fmt}")
+def lab_protocol(request: Request, run_id: int, fmt: str, download: int = 0) -> Response:
+    return _protocol(request, run_id, fmt, download, lab=True)
+
+
+def _protocol(request: Request, run_id: int, fmt: str, download: int, *, lab: bool) -> Response:
     if fmt not in MEDIA:
         raise HTTPException(404, "a protocol is html or pdf, its signature html.p7s")
     try:
-        found = protocols.protocol_file(console_of(request).db_path, run_id, lang_of(request), fmt)
+        db, on_server = console_of(request).protocol_of(run_id, lang_of(request), lab=lab)
+        found = protocols.protocol_file(db, on_server, lang_of(request), fmt)
     except NpoError as error:
         raise HTTPException(409, str(error)) from None
     disposition = "inline" if fmt == "html" and not download else "attachment"
@@ -34,16 +46,29 @@ def protocol(request: Request, run_id: int, fmt: str, download: int = 0) -> Resp
 
 @router.post("/runs/{run_id}/protocol/issue")
 async def issue(request: Request, run_id: int) -> Response:
+    return await _issue(request, run_id, lab=False)
+
+
+@router.post("/lab/runs/{run_id}/protocol/issue")
+async def lab_issue(request: Request, run_id: int) -> Response:
+    return await _issue(request, run_id, lab=True)
+
+
+async def _issue(request: Request, run_id: int, *, lab: bool) -> Response:
+    """Issue on the server (the file) the protocol of a run it holds whole (`Console.protocol_of`)."""
     console = console_of(request)
     await checked_form(request)
+    lang = lang_of(request)
 
-    def operator() -> str:
-        with Store(console.db_path) as store:
-            return str(store.show_run(run_id)["operator"])
+    def operator() -> tuple[Path | str, int, str]:
+        db, on_server = console.protocol_of(run_id, lang, lab=lab)
+        with Store(db) as store:
+            return db, on_server, str(store.show_run(on_server)["operator"])
 
     try:
-        issued_by = actor_of(request, await run_in_threadpool(operator)).name
-        await run_in_threadpool(protocols.issue, console.db_path, run_id, lang_of(request), console.signer, issued_by)
+        db, on_server, run_operator = await run_in_threadpool(operator)
+        issued_by = actor_of(request, run_operator).name
+        await run_in_threadpool(protocols.issue, db, on_server, lang, console.signer, issued_by)
     except NpoError as error:
         raise HTTPException(409, str(error)) from None
-    return see_other(f"/runs/{run_id}#protocol", request)
+    return see_other(f"{'/lab/runs' if lab else '/runs'}/{run_id}#protocol", request)

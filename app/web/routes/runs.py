@@ -18,7 +18,7 @@ from fastapi.responses import HTMLResponse, Response
 from starlette.concurrency import run_in_threadpool
 
 from app.errors import NpoError
-from app.storage.store import RUN_STATUSES, Store
+from app.storage.store import RUN_STATUSES
 from app.web.console import actor_of, checked_form, console_of, current_session, is_htmx, lang_of, see_other, session_of
 from app.web.event_stream import event_stream
 from app.web.pages import PANELS
@@ -31,12 +31,25 @@ router = APIRouter()
 
 @router.get("/runs/{run_id}")
 def run_page(request: Request, run_id: int) -> Response:
+    return _run_page(request, run_id, lab=False)
+
+
+@router.get("/lab/runs/{run_id}")
+def lab_run_page(request: Request, run_id: int) -> Response:
+    """A run of the laboratory by the server's id; one of this station's is shown from its journal."""
+    own = console_of(request).lab.own(run_id)
+    if own is not None:
+        return see_other(f"/runs/{own}")
+    return _run_page(request, run_id, lab=True)
+
+
+def _run_page(request: Request, run_id: int, *, lab: bool) -> Response:
     console = console_of(request)
     # the live state before the record: a run that finishes in between then shows its final status
     # from the record (written before the live state says finished), never a final card "running"
-    snap = console.live_of(run_id)
+    snap = None if lab else console.live_of(run_id)
     try:
-        info = console.run_info(run_id)
+        info = console.run_info(run_id, lab=lab)
     except NpoError as error:
         raise HTTPException(404, str(error)) from None
     live = snap is not None and not snap["finished"]
@@ -54,9 +67,22 @@ def run_page(request: Request, run_id: int) -> Response:
         results=console.results_of(info, None if live else lang_of(request)),
         parent_live=parent_live,
         protocol=available(info),
-        issued=issued_designation(console.db_path, run_id, lang_of(request)) if available(info) else None,
-        resumable=info["status"] == "interrupted" and info["parent_run_id"] is None,
+        issued=_issued(console, run_id, lang_of(request), lab) if available(info) else None,
+        resumable=not lab and info["status"] == "interrupted" and info["parent_run_id"] is None,
+        base="/lab/runs" if lab else "/runs",
+        on_server=None if lab else console.lab.on_server(run_id),
+        held_here=0 if lab else console.lab.held_of([run_id, *info["child_runs"]]),
     )
+
+
+def _issued(console: Any, run_id: int, lang: str, lab: bool) -> str | None:
+    """The designation of the run's protocol issued in ``lang``; None while not issued, or the
+    server does not hold the run yet."""
+    try:
+        db, on_server = console.protocol_of(run_id, lang, lab=lab)
+    except NpoError:
+        return None
+    return issued_designation(db, on_server, lang)
 
 
 def panel_html(request: Request, name: str, snap: dict[str, Any], results: dict[str, Any] | None) -> str:
@@ -140,18 +166,22 @@ async def resume(request: Request, run_id: int) -> Response:
 
 
 @router.get("/runs")
-def runs(request: Request, device: str = "", procedure: str = "", status: str = "") -> Response:
+def runs(request: Request, device: str = "", procedure: str = "", status: str = "", station: str = "") -> Response:
+    """The laboratory's runs (a lab server's: every station's), newest first (`app.web.lab`)."""
     console = console_of(request)
-    with Store(console.db_path) as store:
-        listed = store.list_runs(device or None, procedure or None, status or None)
-        devices = sorted({r["device"] for r in store.list_runs()})
-    listed.reverse()
+    lab = console.lab
+    listed, problem = lab.runs(
+        device=device or None, procedure=procedure or None, status=status or None, station_id=station or None
+    )
+    devices = sorted({r["device"] for r in lab.runs()[0]})
     return console.page(
         request,
         "runs.html",
         runs=listed,
         devices=devices,
+        stations=lab.stations(),
         procedures=[p.id for p in console.shipped()],
-        filters={"device": device, "procedure": procedure, "status": status},
+        filters={"device": device, "procedure": procedure, "status": status, "station": station},
         statuses=RUN_STATUSES,
+        lab_problem=problem,
     )
