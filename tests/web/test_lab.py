@@ -1,0 +1,165 @@
+"""The console of a laboratory's station (issue 16): its runs written through the station's journal as
+`npo run` writes them, its pages showing a run whether its records are held locally or on the server,
+saying (ru/en) that results are held and how many while the server is down; the lab's runs and
+calibrations filtered by station, on both engines."""
+
+from __future__ import annotations
+
+import html
+import re
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from fastapi.testclient import TestClient
+from storage.test_journal import steps_of
+from support.engine_support import NO_INSTRUMENTS
+from support.postgres import Cluster
+from web.test_server import BASE, PROCEDURES, start_form, token, wait_page, wait_question
+
+from app.procedures.loader import load
+from app.reports import registry
+from app.session import Bench, Session
+from app.station import Station, named, parse_station
+from app.storage.store import Calibration, Measurement, StepRecord, Store
+from app.web.console import Console
+from app.web.server import create_app
+from drivers.operator import ScriptedOperator
+
+
+def station(station_id: str) -> Station:
+    return named(parse_station(NO_INSTRUMENTS, "test-station.yaml"), station_id)
+
+
+def run_elsewhere(location: Path | str, station_id: str, device: str) -> int:
+    """A run of another station, written straight to the database: the server's ids are not the journal's."""
+    procedure = load(PROCEDURES / "console_test.yaml")
+    with Store(location) as store:
+        session = Session(store, Bench(station(station_id), ScriptedOperator(["y", "2", "10"]), "en"))
+        run_id = session.start(procedure, device, "Sidorov", {"points": [1]})
+        assert session.run(procedure, run_id).status == "passed"
+    return run_id
+
+
+def answer_the_run(client: TestClient, csrf: str, run_id: int) -> str:
+    """Answer the console_test run with one point; its final page."""
+    for key, form in (
+        ("instruction.mount", {"kind": "confirm", "answer": "y"}),
+        ("entry.u", {"kind": "number", "answer": "2"}),
+        ("entry.angle", {"kind": "angle", "deg": "10", "min": "0", "sec": "0"}),
+    ):
+        qid = wait_question(client, run_id, key)
+        client.post(f"/runs/{run_id}/answer", data={"csrf_token": csrf, "question_id": str(qid), **form})
+    return html.unescape(wait_page(client, f"/runs/{run_id}", lambda page: 'id="run-status"' in page))
+
+
+@pytest.fixture
+def lab_console(postgres: Cluster, tmp_path: Path) -> Iterator[tuple[TestClient, str, Path]]:
+    url = postgres.new_database()
+    journal = tmp_path / "bench-w.sqlite"
+    console = Console(
+        url,
+        station("bench-w"),
+        require_sign_in=False,
+        lang="en",
+        procedures_dir=PROCEDURES,
+        journal=journal,
+    )
+    with TestClient(create_app(console), base_url=BASE, follow_redirects=False) as client:
+        yield client, url, journal
+    postgres.drop(url)
+
+
+def test_a_console_run_goes_on_while_the_server_is_down_and_reaches_it_after(
+    postgres: Cluster, lab_console: tuple[TestClient, str, Path]
+) -> None:
+    client, url, journal = lab_console
+    other = run_elsewhere(url, "bench-other", "SN-O")
+    csrf = token(client.get("/start").text)
+    postgres.stop("immediate")
+    try:
+        started = client.post("/start", data=start_form(csrf))
+        assert started.headers["location"] == "/runs/1", "the console's ids are the journal's, as npo run's"
+        page = answer_the_run(client, csrf, 1)
+        assert 'data-status="passed"' in page
+        held = re.search(r'data-held="(\d+)"', page)
+        assert held and int(held.group(1)) > 0, page
+        assert f"Results are held locally in the station's journal ({held.group(1)} records)" in page
+        assert f"Not on the results server yet: {held.group(1)} records held" in page
+        listed = html.unescape(client.get("/runs").text)
+        assert "The results server cannot be reached: only this station's runs are shown" in listed
+        assert 'href="/runs/1"' in listed and "held locally" in listed
+        refused = client.post("/runs/1/protocol/issue", data={"csrf_token": csrf})
+        assert refused.status_code == 409 and "is not all on the results server yet" in refused.text
+        client.get("/lang/ru?next=/runs/1")
+        russian = client.get("/runs/1").text
+        assert f"Результаты хранятся локально в журнале станции ({held.group(1)} записей)" in russian
+        assert "Ещё не на сервере результатов" in russian
+        client.get("/lang/en?next=/runs/1")
+    finally:
+        postgres.restart()
+    page = wait_page(client, "/runs/1", lambda html: "On the results server: run" in html)
+    assert 'id="held-locally"' not in page
+    on_server = int(re.search(r"On the results server: run (\d+)", page).group(1))  # type: ignore[union-attr]
+    assert on_server != 1 and on_server != other
+    with Store(journal) as store:
+        run_uuid = store.run_row(1)["run_uuid"]
+    assert steps_of(url, run_uuid) == steps_of(journal, run_uuid), "every step on the server, once"
+
+    listed = client.get("/runs").text
+    assert f'<a href="/runs/1">{on_server}</a>' in listed, "the station's own run: the journal's page"
+    assert f'<a href="/lab/runs/{other}">{other}</a>' in listed, "another station's: the server's"
+    mine = client.get("/runs?station=bench-w").text
+    assert 'href="/runs/1"' in mine and f"/lab/runs/{other}" not in mine
+    theirs = client.get("/runs?station=bench-other").text
+    assert f"/lab/runs/{other}" in theirs and 'href="/runs/1"' not in theirs
+    lab_page = client.get(f"/lab/runs/{other}").text
+    assert "A run of another station of the laboratory" in lab_page and "bench-other" in lab_page
+    assert 'data-status="passed"' in lab_page and 'action="/lab/runs/' in lab_page
+    assert client.get(f"/lab/runs/{on_server}").headers["location"] == "/runs/1"
+
+    issued = client.post("/runs/1/protocol/issue", data={"csrf_token": csrf})
+    assert issued.status_code == 303, issued.text
+    theirs_issued = client.post(f"/lab/runs/{other}/protocol/issue", data={"csrf_token": csrf})
+    assert theirs_issued.status_code == 303, theirs_issued.text
+    with Store(url) as server:
+        numbers = {run: registry.find(server, [run]) for run in (on_server, other)}
+    assert all(numbers.values()) and len({r.number for r in numbers.values() if r}) == 2
+    number = numbers[on_server].number  # type: ignore[union-attr]
+    assert f'id="protocol-designation">Issued: {number}' in client.get("/runs/1").text
+
+
+def calibrate(location: Path | str, station_id: str, value: float) -> int:
+    """A run of ``station_id`` that recorded a calibration of the device SN-H's accelerometer X zero."""
+    procedure = load(PROCEDURES / "console_test.yaml")
+    with Store(location) as store:
+        session = Session(store, Bench(station(station_id), ScriptedOperator([]), "en"))
+        run_id = session.start(procedure, "SN-H", "Petrova", {"points": [1]})
+        record = StepRecord(
+            state="passed",
+            measurements=[Measurement("zero", value=value, unit="V")],
+            calibrations=[Calibration("accel_x", "zero", value, "V", 1e-5, phase="after")],
+        )
+        store.record_step(run_id, "mount", "instruction", 1, "2026-01-01T00:00:00", record, "SN-H")
+        store.finish_run(run_id, "passed")
+    return run_id
+
+
+@pytest.mark.parametrize("lang", ["en", "ru"])
+def test_the_runs_and_the_history_filter_by_station(database: Path | str, tmp_path: Path, lang: str) -> None:
+    bench_1 = calibrate(database, "bench-1", 0.001)
+    bench_2 = calibrate(database, "bench-2", 0.003)
+    console = Console(database, station("bench-1"), require_sign_in=False, lang=lang, procedures_dir=PROCEDURES)
+    with TestClient(create_app(console), base_url=BASE, follow_redirects=False) as client:
+        word = {"en": "Station", "ru": "Станция"}[lang]
+        runs = client.get("/runs").text
+        assert f"<th>{word}</th>" in runs and 'name="station"' in runs
+        assert f'href="/runs/{bench_1}"' in runs and f'href="/runs/{bench_2}"' in runs
+        only = client.get("/runs?station=bench-2").text
+        assert f'href="/runs/{bench_2}"' in only and f'href="/runs/{bench_1}"' not in only
+        history = client.get("/history?device=SN-H").text
+        assert f"<th>{word}</th>" in history
+        assert re.search(r'class="id station">bench-1<', history) and re.search(r'class="id station">bench-2<', history)
+        filtered = client.get("/history?device=SN-H&station=bench-2").text
+        assert 'class="id station">bench-2<' in filtered and 'class="id station">bench-1<' not in filtered
+        assert f'href="/runs/{bench_2}"' in filtered
