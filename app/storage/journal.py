@@ -219,6 +219,7 @@ def station_store(
 def station_forwarder(journal: Path, server: str, report: Report | None = None) -> Forwarder:
     """A forwarder of the journal for as long as its owner lives (the console's), the journal made first."""
     with Store(journal) as store:
+        assert isinstance(store.conn, sqlite3.Connection), "a journal is a SQLite file"
         store.conn.executescript(journal_schema())
     return Forwarder(journal, server, report)
 
