@@ -27,6 +27,7 @@ from support.processes import descendants, kill_all, left_alive, simulators_unde
 from web.serving import Server, start_server
 
 from app.reports import registry
+from app.reports.runs import stage_run_ids
 from app.storage.store import Store
 
 STATIONS = {"bench-a": 3, "bench-b": 4}
@@ -165,7 +166,9 @@ def test_two_simulated_stations_run_two_campaigns_through_a_server_restart(postg
     with Store(url) as server:
         campaigns = {run["station_id"]: run for run in server.list_runs() if run["procedure"] == "campaign"}
         assert sorted(campaigns) == sorted(STATIONS)
-        numbers = {name: registry.find(server, [run["run_id"]]) for name, run in campaigns.items()}
+        numbers = {
+            name: registry.find(server, stage_run_ids(server, [run["run_id"]])) for name, run in campaigns.items()
+        }
         stages = {name: server.show_run(run["run_id"])["child_runs"] for name, run in campaigns.items()}
         calibrated = {name: server.show_run(children[0])["status"] for name, children in stages.items()}
         calibrations = {name: server.calibration_records(children[0]) for name, children in stages.items()}
