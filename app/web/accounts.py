@@ -9,6 +9,7 @@ import hashlib
 import hmac
 import re
 import secrets
+import sqlite3
 import threading
 from collections.abc import Iterable, Mapping
 from pathlib import Path
@@ -19,6 +20,7 @@ from app.storage.connection import (
     DatabaseError,
     IntegrityError,
     Row,
+    ServerError,
     StorageError,
     begin,
     connect,
@@ -105,7 +107,7 @@ class Accounts:
             try:
                 begin(conn)
                 if many:
-                    conn.executemany(sql, args)  # type: ignore[arg-type]
+                    conn.executemany(sql, args)
                 else:
                     conn.execute(sql, tuple(args))
                 conn.execute("COMMIT")
@@ -118,7 +120,25 @@ class Accounts:
 
     def _read(self, sql: str, args: Iterable[Any] = (), *, records: bool = False) -> list[Row]:
         with self._lock:
-            return (self.records if records else self.conn).execute(sql, tuple(args)).fetchall()
+            if records:
+                return self.records.execute(sql, tuple(args)).fetchall()
+            try:
+                return self.conn.execute(sql, tuple(args)).fetchall()
+            except ServerError:
+                if not self._reconnect():
+                    raise
+                return self.conn.execute(sql, tuple(args)).fetchall()
+
+    def _reconnect(self) -> bool:
+        """A lab server's connection lost (the server restarted): a new one, the records' left as they
+        are; False when there is nothing to reconnect (a file, or the server's connection alive)."""
+        if isinstance(self.conn, sqlite3.Connection) or not self.conn.raw.closed:
+            return False
+        shared = self.records is self.conn
+        self.conn = connect(self.path)
+        if shared:
+            self.records = self.conn
+        return True
 
     # ------------------------------------------------------------------ users
     def add_user(self, name: str, password: str) -> None:

@@ -17,11 +17,13 @@ from support.engine_support import NO_INSTRUMENTS
 from support.postgres import Cluster
 from web.test_server import BASE, PROCEDURES, start_form, token, wait_page, wait_question
 
+from app.cli.main import main
 from app.procedures.loader import load
 from app.reports import registry
 from app.session import Bench, Session
 from app.station import Station, named, parse_station
 from app.storage.store import Calibration, Measurement, StepRecord, Store
+from app.web.accounts import Accounts
 from app.web.console import Console
 from app.web.server import create_app
 from drivers.operator import ScriptedOperator
@@ -163,3 +165,23 @@ def test_the_runs_and_the_history_filter_by_station(database: Path | str, tmp_pa
         filtered = client.get("/history?device=SN-H&station=bench-2").text
         assert 'class="id station">bench-2<' in filtered and 'class="id station">bench-1<' not in filtered
         assert f'href="/runs/{bench_2}"' in filtered
+
+
+def test_the_consoles_accounts_outlive_a_server_restart(postgres: Cluster, tmp_path: Path) -> None:
+    url = postgres.new_database()
+    with Accounts(url, tmp_path / "journal.sqlite") as accounts:
+        accounts.add_user("ivanova", "correct horse")
+        postgres.stop("immediate")
+        postgres.restart()
+        assert accounts.verify("ivanova", "correct horse") == "ivanova", "signed in again after the restart"
+        assert accounts.credential("nobody") is None
+    postgres.drop(url)
+
+
+def test_a_console_writing_to_a_lab_server_needs_a_station_name(
+    postgres: Cluster, capsys: pytest.CaptureFixture[str]
+) -> None:
+    url = postgres.new_database()
+    assert main(["serve", "--sim", "--db", url, "--port", "0"]) == 2
+    assert "needs a name: station_id: in its station file, or --station-id NAME" in capsys.readouterr().err
+    postgres.drop(url)
