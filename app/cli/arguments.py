@@ -9,6 +9,7 @@ from pathlib import Path
 
 from app.errors import NpoError
 from app.storage.connection import database_location, is_server
+from app.storage.journal import default_journal
 from drivers.texts import DEFAULT_LANG
 
 
@@ -72,6 +73,11 @@ def add_journal(parser: argparse.ArgumentParser) -> None:
         help="with --db URL: the station's journal, where results are committed first and held while the "
         "server cannot be reached (default: npo-journal-STATION_ID.sqlite beside the station file)",
     )
+
+
+def journal_of(args: argparse.Namespace, station_source: str, station_id: str) -> Path:
+    """``--journal``, else the station's default journal (`npo run`, `npo resume`, `npo serve`)."""
+    return Path(args.journal) if args.journal else default_journal(station_source, station_id, args.sim)
 
 
 LANG_HELP = "ru or en (default: the station's lang, else ru)"

@@ -17,6 +17,7 @@ from app.cli.arguments import (
     add_station_id,
     database_to_write,
     existing_database,
+    journal_of,
     run_language,
 )
 from app.cli.progress import TerminalProgress
@@ -30,7 +31,7 @@ from app.session import Bench, Session, resumable, trims
 from app.simulator import simulated_operator, simulator_process
 from app.station import load_station, named
 from app.storage.connection import is_server, shown
-from app.storage.journal import JournaledStore, default_journal, station_store
+from app.storage.journal import JournaledStore, lab_station_id, station_store
 from app.storage.store import Store, count_states
 from drivers.operator import TerminalOperator
 from drivers.texts import limits, number, quantity
@@ -186,15 +187,8 @@ def results_store(args: argparse.Namespace, *, writes: bool) -> Store:
     if not is_server(location):
         return Store(location)
     station = named(load_station(args.station), args.station_id) if args.station else None
-    station_id = station.station_id if station is not None else args.station_id
-    return station_store(location, station_id, journal_path(args, station.source if station else "", station_id), _say)
-
-
-def journal_path(args: argparse.Namespace, station_source: str, station_id: str | None) -> Path:
-    """``--journal``, else the station's default journal (`npo run`, `npo resume`, `npo serve`)."""
-    if args.journal:
-        return Path(args.journal)
-    return default_journal(station_source, station_id or "unnamed", args.sim)
+    station_id = lab_station_id(station.station_id if station is not None else args.station_id)
+    return station_store(location, station_id, journal_of(args, station.source if station else "", station_id), _say)
 
 
 def _say(message: str) -> None:

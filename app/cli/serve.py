@@ -29,11 +29,19 @@ from pathlib import Path
 from types import FrameType
 from typing import TYPE_CHECKING, Any
 
-from app.cli.arguments import LANG_HELP, add_db, add_journal, add_station_id, database_to_write, run_language
+from app.cli.arguments import (
+    LANG_HELP,
+    add_db,
+    add_journal,
+    add_station_id,
+    database_to_write,
+    journal_of,
+    run_language,
+)
 from app.errors import NpoError
 from app.station import load_station, named
 from app.storage.connection import is_server, shown
-from app.storage.journal import default_journal
+from app.storage.journal import lab_station_id
 
 if TYPE_CHECKING:
     import uvicorn
@@ -175,18 +183,7 @@ def _serve(args: argparse.Namespace) -> int:
         else:
             station_file = Path(args.station)
         station = named(load_station(station_file), args.station_id)
-        journal = None
-        if is_server(db):
-            if station.station_id is None:
-                raise NpoError(
-                    "a station writing to a lab server needs a name: station_id: in its station file, "
-                    "or --station-id NAME"
-                )
-            journal = (
-                Path(args.journal)
-                if args.journal
-                else default_journal(args.station or "", station.station_id, args.sim)
-            )
+        journal = journal_of(args, args.station or "", lab_station_id(station.station_id)) if is_server(db) else None
         signer = configured_signer(station.signing)
         sock = listening_socket(args.host, args.port)
         stack.callback(sock.close)

@@ -209,11 +209,16 @@ def station_store(
     a lab server through the station's journal (store and forward)."""
     if not is_server(location):
         return Store(location)
+    return JournaledStore(journal, str(location), lab_station_id(station_id), report=report, forwarder=forwarder)
+
+
+def lab_station_id(station_id: str | None) -> str:
+    """The name of a station writing to a lab server, which it must have."""
     if station_id is None:
         raise NpoError(
             "a station writing to a lab server needs a name: station_id: in its station file, or --station-id NAME"
         )
-    return JournaledStore(journal, str(location), station_id, report=report, forwarder=forwarder)
+    return station_id
 
 
 def station_forwarder(journal: Path, server: str, report: Report | None = None) -> Forwarder:
