@@ -236,6 +236,7 @@ class Session:
             controls=self.controls,
             run_child=self._run_child,
             resumed=resumed,
+            station_rule=self.bench.station.decision_rule,
         )
         return engine.run()
 

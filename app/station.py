@@ -19,6 +19,7 @@ import yaml
 
 from app.errors import NpoError
 from app.maths import earth
+from app.procedures import decision
 from app.procedures import fields as f
 from app.procedures.model import Where
 from app.procedures.nodes import (
@@ -192,6 +193,8 @@ class Station:
     signing: SigningFiles | None = None
     station_id: str | None = None
     """The bench's name in a laboratory (``station_id:``, or ``--station-id``): recorded with every run."""
+    decision_rule: str | None = None
+    """The laboratory's decision rule for checks whose procedure chooses none (`app.procedures.decision`)."""
 
 
 STATION_ID = re.compile(r"^[^\W_][\w.\-]{0,63}$")
@@ -411,9 +414,11 @@ def parse_station(text: str, source: str) -> Station:
     reader = f.Reader(source, problems)
     root, raw = mapping_document(text, source, "a station file", problems)
     for key, node in raw.items():
-        if key not in ("station_id", "site", "instruments", "signing"):
+        if key not in ("station_id", "site", "instruments", "signing", "decision_rule"):
             reader.bad(
-                node, f"unknown key '{key}'; a station file has 'station_id', 'site', 'instruments' and 'signing'"
+                node,
+                f"unknown key '{key}'; a station file has 'station_id', 'site', 'instruments', 'signing' "
+                "and 'decision_rule'",
             )
     station_id = None
     if "station_id" in raw:
@@ -439,9 +444,10 @@ def parse_station(text: str, source: str) -> Station:
             if config is not None:
                 instruments[name] = config
     signing = _signing(raw["signing"], reader) if "signing" in raw else None
+    rule = decision.rule(reader, raw["decision_rule"]) if "decision_rule" in raw else None
     problems.raise_if_any()
     assert isinstance(site, Site)
-    return Station(source, text, site, instruments, signing, station_id)
+    return Station(source, text, site, instruments, signing, station_id, rule if isinstance(rule, str) else None)
 
 
 def load_station(path: str | Path) -> Station:

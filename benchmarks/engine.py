@@ -40,6 +40,7 @@ steps:
         value: $e.error_deg
         low: -1000
         high: 1000
+        source: provisional
         unit: deg
 """
 

@@ -196,8 +196,24 @@ TERMS: dict[str, dict[str, dict[str, str]]] = {
         },
     },
     "verdict": {
-        "ru": {"pass": "годен", "fail": "не годен"},
-        "en": {"pass": "pass", "fail": "fail"},
+        "ru": {"pass": "годен", "conditional": "условно годен", "fail": "не годен"},
+        "en": {"pass": "pass", "conditional": "conditional pass", "fail": "fail"},
+    },
+    "decision_rule": {
+        "ru": {"simple": "простая приёмка (w = 0)", "guarded": "приёмка с защитной полосой (w = U)"},
+        "en": {"simple": "simple acceptance (w = 0)", "guarded": "guarded acceptance (w = U)"},
+    },
+    "limit_source": {
+        "ru": {
+            "provisional": "предварительный",
+            "specification": "технические условия прибора",
+            "instruction": "инструкция лаборатории",
+        },
+        "en": {
+            "provisional": "provisional",
+            "specification": "the device's specification",
+            "instruction": "laboratory instruction",
+        },
     },
     "log": {
         "ru": {
@@ -501,6 +517,14 @@ TEXTS: dict[str, dict[str, str]] = {
         "en": "{path}: the check failed and the procedure says to stop",
     },
     "engine.not_confirmed": {"ru": "оператор не подтвердил", "en": "the operator did not confirm"},
+    "decision.unknown_u": {
+        "ru": "неопределённость значения не известна: при приёмке с защитной полосой соответствие не показано",
+        "en": "the value's uncertainty is not known: guarded acceptance cannot show conformity",
+    },
+    "decision.within_guard_band": {
+        "ru": "в допуске, но в защитной полосе после подстроек: {tries}",
+        "en": "within its limits but inside the guard band after {tries} trims",
+    },
     "engine.not_trimmed": {
         "ru": "не в допуске после подстроек: {tries}",
         "en": "not within limits after {tries} trims",

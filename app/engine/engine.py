@@ -64,9 +64,11 @@ class Engine:
         controls: Controls | None = None,
         run_child: Callable[[Occurrence, Engine], str] | None = None,
         resumed: bool = False,
+        station_rule: str | None = None,
     ) -> None:
         """``resumed``: the run (or the campaign it is a stage of) is resumed in a new process: before
-        its first step, the state the next steps rely on is set again (`app.engine.resumption`)."""
+        its first step, the state the next steps rely on is set again (`app.engine.resumption`).
+        ``station_rule``: the station file's decision rule (`app.procedures.decision`)."""
         self.procedure, self.store, self.run_id = procedure, store, run_id
         self.reestablish_pending = resumed
         self.instruments, self.operator, self.lang = instruments, operator, lang
@@ -78,7 +80,16 @@ class Engine:
         self._listener_failed = False
         self.plan = expand(procedure, parameters)
         self.ctx = Context(
-            run_id, instruments, operator, self.values, lang, self.emit, self.controls.checkpoint, self._run_child
+            run_id,
+            instruments,
+            operator,
+            self.values,
+            lang,
+            self.emit,
+            self.controls.checkpoint,
+            self._run_child,
+            procedure.decision_rule,
+            station_rule,
         )
 
     def emit(self, event: RunEvent) -> None:

@@ -134,6 +134,23 @@ class Checker:
             self.bad(step.where, f"step '{step.id}': nominal and tolerance go together")
         elif required and not (band or tolerance):
             self.bad(step.where, f"step '{step.id}' needs limits: low and/or high, or nominal and tolerance")
+        if (band or tolerance) and "source" not in spec:
+            self.bad(
+                step.where,
+                f"step '{step.id}': its limits need their source: 'source: provisional', "
+                "'source: {specification: …}' (the device's) or 'source: {instruction: …}' (the laboratory's)",
+            )
+        rule, origin = spec.get("rule"), "its rule"
+        if rule is None:
+            rule, origin = self.procedure.decision_rule, "the procedure's decision_rule"
+        if rule == "guarded" and "standard_uncertainty" not in spec:
+            self.bad(
+                step.where,
+                f"step '{step.id}' follows guarded acceptance ({origin}), which needs the value's "
+                "standard_uncertainty (the guard band is U = k·u); give it, or choose rule: simple",
+            )
+        if "coverage_factor" in spec and "standard_uncertainty" not in spec:
+            self.bad(step.where, f"step '{step.id}': a coverage_factor goes with a standard_uncertainty")
 
     def action(self, step: Step, kind: str) -> Action | None:
         instrument = self.instrument(step)

@@ -11,6 +11,7 @@ import yaml
 
 from app.engine.plan import PlanTooLong
 from app.errors import NpoError
+from app.procedures import decision
 from app.procedures import fields as f
 from app.procedures.check import check
 from app.procedures.model import Parameter, Procedure, Step, Text
@@ -19,7 +20,7 @@ from app.procedures.stand_limits import stand_limit_problems
 from app.steps.registry import KINDS
 
 SCHEMA = "npo-procedure/1"
-TOP_LEVEL = {"schema", "id", "version", "title", "description", "instruments", "parameters", "steps"}
+TOP_LEVEL = {"schema", "id", "version", "title", "description", "decision_rule", "instruments", "parameters", "steps"}
 
 
 def _step(node: yaml.Node, reader: f.Reader, seen_ids: set[str]) -> Step | None:
@@ -134,6 +135,7 @@ def parse(text: str, source: str) -> Procedure:
     title = f.text(reader, raw["title"]) if "title" in raw else Text("", "")
     description = f.text(reader, raw["description"]) if "description" in raw else None
     steps = _steps(raw["steps"], reader) if "steps" in raw else ()
+    decision_rule = decision.rule(reader, raw["decision_rule"]) if "decision_rule" in raw else None
     problems.raise_if_any()
     return Procedure(
         id=procedure_id,
@@ -146,6 +148,7 @@ def parse(text: str, source: str) -> Procedure:
         source=source,
         text=text,
         sha256=hashlib.sha256(text.encode("utf-8")).hexdigest(),
+        decision_rule=decision_rule if isinstance(decision_rule, str) else None,
     )
 
 

@@ -77,6 +77,8 @@ class Procedure:
     sha256: str
     children: Mapping[str, Procedure] = field(default_factory=dict)
     """Procedures a campaign runs, by step id."""
+    decision_rule: str | None = None
+    """The decision rule of its checks unless a check chooses its own (`app.procedures.decision`)."""
 
     def walk(self) -> Iterator[Step]:
         def visit(steps: tuple[Step, ...]) -> Iterator[Step]:

@@ -1,5 +1,6 @@
-"""`adjust`: read, show, let the operator turn a trim resistor, until the reading is within its
-limits (or ``max_tries`` trims); the final reading with ``.tries`` and ``.initial``. The trims it
+"""`adjust`: read, show, let the operator turn a trim resistor, until the reading passes under its
+decision rule (or ``max_tries`` trims; under guarded acceptance without U, until it is within its
+limits: no trim can show more); the final reading with ``.tries`` and ``.initial``. The trims it
 leaves are the device's state from then on: a resumed run sets them back (or has them confirmed)."""
 
 from __future__ import annotations
@@ -12,8 +13,8 @@ from app.engine.events import ReadingTaken
 from app.engine.plan import Occurrence
 from app.procedures import fields as f
 from app.procedures.model import Step
-from app.steps.kind import LIMITS, Checker, Context, LiveView, Outcome, Produced, Scope, StepKind, limits, verdict
-from app.storage.store import Established, Measurement, StepRecord, StoredState
+from app.steps.kind import LIMITS, Checker, Context, LiveView, Outcome, Produced, Scope, StepKind, judge, limits
+from app.storage.store import Established, StepRecord, StoredState
 from drivers.protocols import Restorable
 from drivers.texts import term, text
 from drivers.vocabulary import RESISTORS, VOLTMETERS
@@ -54,18 +55,26 @@ def run(occurrence: Occurrence, ctx: Context) -> Outcome:
         initial = value if initial is None else initial
         ctx.operator.show_reading(label, value, spec["unit"], low, high)
         ctx.emit(ReadingTaken(ctx.run_id, label, value, spec["unit"], low, high, tries))
-        if verdict(value, low, high) == "pass" or tries >= max_tries:
+        judged = judge(spec, occurrence, ctx, value, low, high)
+        if judged.verdict == "pass" or (judged.verdict == "conditional" and judged.unknown_u) or tries >= max_tries:
             break
         ctx.checkpoint()
         trims.trim(resistor, value, low, high, spec["unit"])
         tries += 1
-    result = verdict(value, low, high)
-    measurement = Measurement(spec["name"], value=value, unit=spec["unit"], low=low, high=high, verdict=result)
+    measurement = judged.measurement(spec["name"], value, spec["unit"], low, high)
+    if judged.verdict == "fail":
+        note = text("engine.not_trimmed", ctx.lang, tries=tries)
+    elif judged.unknown_u:
+        note = text("decision.unknown_u", ctx.lang)
+    elif judged.verdict == "conditional":
+        note = text("decision.within_guard_band", ctx.lang, tries=tries)
+    else:
+        note = ""
     record = StepRecord(
-        "passed" if result == "pass" else "failed",
+        "failed" if judged.verdict == "fail" else "passed",
         measurements=[measurement],
         readings={spec["instrument"]: readings},
-        note="" if result == "pass" else text("engine.not_trimmed", ctx.lang, tries=tries),
+        note=note,
     )
     state: dict[str, Any] = {"resistor": resistor}
     if isinstance(trims, Restorable):

@@ -1,14 +1,16 @@
 """`check`: a value against its limits (low/high, or nominal ± tolerance): a measurement with its
-verdict. Out of limits the step fails, and ``on_fail`` says what then: go on (the default: the
-verdict is the result), ask the operator, or stop the run."""
+verdict under its decision rule (`app.procedures.decision`). Out of limits the step fails, and
+``on_fail`` says what then: go on (the default: the verdict is the result), ask the operator, or stop
+the run; a conditional pass passes the step (the value is within its limits), its verdict says the rest."""
 
 from __future__ import annotations
 
 from app.engine.plan import Occurrence
 from app.procedures import fields as f
 from app.procedures.model import Step
-from app.steps.kind import LIMITS, Checker, Context, Outcome, Scope, StepKind, limits, verdict
-from app.storage.store import Measurement, StepRecord
+from app.steps.kind import LIMITS, Checker, Context, Outcome, Scope, StepKind, judge, limits
+from app.storage.store import StepRecord
+from drivers.texts import text
 
 
 def check(checker: Checker, step: Step, scope: Scope) -> None:
@@ -19,10 +21,13 @@ def run(occurrence: Occurrence, ctx: Context) -> Outcome:
     spec = occurrence.step.spec
     value = float(ctx.values.resolve(occurrence, spec["value"]))
     low, high = limits(spec, occurrence, ctx)
-    result = verdict(value, low, high)
+    judged = judge(spec, occurrence, ctx, value, low, high)
     name = spec.get("name") or str(spec["value"]).lstrip("$")
-    measurement = Measurement(name, value=value, unit=spec["unit"], low=low, high=high, verdict=result)
-    return Outcome(StepRecord("passed" if result == "pass" else "failed", measurements=[measurement]))
+    measurement = judged.measurement(name, value, spec["unit"], low, high)
+    note = text("decision.unknown_u", ctx.lang) if judged.unknown_u and judged.verdict != "fail" else ""
+    return Outcome(
+        StepRecord("failed" if judged.verdict == "fail" else "passed", measurements=[measurement], note=note)
+    )
 
 
 KIND = StepKind(

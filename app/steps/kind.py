@@ -16,11 +16,12 @@ from typing import Any, Protocol
 from app.engine.controls import Stopped
 from app.engine.events import RunEvent
 from app.engine.plan import Occurrence
-from app.engine.values import Values
+from app.engine.values import MissingValue, Values
+from app.procedures import decision
 from app.procedures import fields as f
 from app.procedures.fields import FieldType
 from app.procedures.model import Procedure, Step, Text, Where
-from app.storage.store import Established, StepRecord, StoredState
+from app.storage.store import Established, Measurement, StepRecord, StoredState
 from drivers.protocols import Instrument, Operator, Platform, Trims, Voltmeter
 
 LIMITS: dict[str, FieldType] = {
@@ -29,8 +30,14 @@ LIMITS: dict[str, FieldType] = {
     "nominal": f.number,
     "tolerance": f.number,
     "unit": f.string,
+    "source": decision.source,
+    "rule": decision.rule,
+    "standard_uncertainty": f.number,
+    "coverage_factor": decision.coverage_factor,
 }
-"""The fields of a value's limits (`check`, `adjust`): low/high, or nominal ± tolerance, and its unit."""
+"""The fields of a value's limits (`check`, `adjust`): low/high, or nominal ± tolerance, and its unit;
+where the limits come from, the decision rule, and the value's standard uncertainty u with the k of
+its guard band U = k·u (`app.procedures.decision`)."""
 
 
 @dataclass(frozen=True)
@@ -80,7 +87,7 @@ class Checker(Protocol):
         """The step's instrument, refused unless the procedure declares it (and it is one of ``allowed``)."""
 
     def limits(self, step: Step, required: bool) -> None:
-        """low/high or nominal ± tolerance, not both."""
+        """low/high or nominal ± tolerance, not both; their source; what guarded acceptance needs."""
 
     def action(self, step: Step, kind: str) -> object:
         """The step's instrument action of ``kind`` ("set" or "entry") with its value and arguments."""
@@ -102,6 +109,10 @@ class Context:
     """Raises when the operator asked to pause or abort: called inside long steps."""
     run_child: Callable[[Occurrence], str]
     """Runs an included procedure as a run of its own; its final status."""
+    procedure_rule: str | None = None
+    """The decision rule the procedure chose (``decision_rule:``), if it did."""
+    station_rule: str | None = None
+    """The decision rule the station file chose, if it did."""
 
     def voltmeter(self, name: str) -> Voltmeter:
         driver = self.instruments[name]
@@ -221,6 +232,46 @@ def limits(spec: Mapping[str, Any], occurrence: Occurrence, ctx: Context) -> tup
     return resolved["low"], resolved["high"]
 
 
-def verdict(value: float, low: float | None, high: float | None) -> str:
-    ok = (low is None or value >= low) and (high is None or value <= high)
-    return "pass" if ok else "fail"
+@dataclass(frozen=True)
+class Judgement:
+    """A value judged against its limits under its decision rule (`app.procedures.decision`)."""
+
+    verdict: str
+    rule: decision.Rule
+    expanded_u: float | None
+    """U = k·u; None where the value's uncertainty is not known."""
+    coverage_factor: float
+    source: str | None
+
+    @property
+    def unknown_u(self) -> bool:
+        """Guarded acceptance without U: no trim and no second reading can make it a plain pass."""
+        return self.rule.name == "guarded" and self.expanded_u is None
+
+    def measurement(self, name: str, value: float, unit: str, low: float | None, high: float | None) -> Measurement:
+        return Measurement(
+            name,
+            value=value,
+            unit=unit,
+            low=low,
+            high=high,
+            verdict=self.verdict,
+            expanded_uncertainty=self.expanded_u,
+            coverage_factor=self.coverage_factor if self.expanded_u is not None else None,
+            decision_rule=self.rule.name,
+            rule_origin=self.rule.origin,
+            limit_source=self.source,
+        )
+
+
+def judge(
+    spec: Mapping[str, Any], occurrence: Occurrence, ctx: Context, value: float, low: float | None, high: float | None
+) -> Judgement:
+    rule = decision.chosen(spec.get("rule"), ctx.procedure_rule, ctx.station_rule)
+    k = float(ctx.values.resolve(occurrence, spec.get("coverage_factor", decision.COVERAGE_FACTOR)))
+    try:
+        u = ctx.values.resolve(occurrence, spec.get("standard_uncertainty"))
+    except MissingValue:
+        u = None  # the step that gives it left it out (a calibration without repeated readings)
+    expanded_u = None if u is None else k * abs(float(u))
+    return Judgement(decision.decide(value, low, high, rule.name, expanded_u), rule, expanded_u, k, spec.get("source"))

@@ -49,6 +49,15 @@ class Measurement:
     low: float | None = None
     high: float | None = None
     verdict: str | None = None
+    """pass, conditional or fail (`app.procedures.decision`), for a value checked against limits."""
+    expanded_uncertainty: float | None = None
+    """U = k·u of a checked value, where known."""
+    coverage_factor: float | None = None
+    decision_rule: str | None = None
+    """simple or guarded, and where it was chosen (``rule_origin``): step, procedure, station, default."""
+    rule_origin: str | None = None
+    limit_source: str | None = None
+    """provisional, ``specification: …`` or ``instruction: …``."""
 
 
 @dataclass(frozen=True)
@@ -441,9 +450,14 @@ class Store:
             )
             if record.measurements:
                 conn.executemany(
-                    "INSERT INTO measurements (step_id, name, value, text, unit, low, high, verdict) "
-                    "VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
-                    [(step_id, m.name, m.value, m.text, m.unit, m.low, m.high, m.verdict) for m in record.measurements],
+                    "INSERT INTO measurements (step_id, name, value, text, unit, low, high, verdict, "
+                    "expanded_uncertainty, coverage_factor, decision_rule, rule_origin, limit_source) "
+                    "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                    [
+                        (step_id, m.name, m.value, m.text, m.unit, m.low, m.high, m.verdict)
+                        + (m.expanded_uncertainty, m.coverage_factor, m.decision_rule, m.rule_origin, m.limit_source)
+                        for m in record.measurements
+                    ],
                 )
             for channel, values in record.readings.items():
                 conn.executemany(
@@ -583,7 +597,8 @@ class Store:
         latest = {row["id"]: row["path"] for row in self._latest_attempts(run_id)}
         measured: dict[str, dict[str, dict[str, Any]]] = {path: {} for path in latest.values()}
         for m in self.conn.execute(
-            "SELECT m.step_id, m.name, m.value, m.text, m.unit, m.low, m.high, m.verdict FROM measurements m "
+            "SELECT m.step_id, m.name, m.value, m.text, m.unit, m.low, m.high, m.verdict, m.expanded_uncertainty, "
+            "m.coverage_factor, m.decision_rule, m.rule_origin, m.limit_source FROM measurements m "
             "JOIN steps s ON s.id = m.step_id WHERE s.run_id = ? ORDER BY m.id",
             (run_id,),
         ):
@@ -659,7 +674,8 @@ class Store:
         measurements = [
             dict(r)
             for r in self.conn.execute(
-                "SELECT s.path AS step_path, m.name, m.value, m.text, m.unit, m.low, m.high, m.verdict "
+                "SELECT s.path AS step_path, m.name, m.value, m.text, m.unit, m.low, m.high, m.verdict, "
+                "m.expanded_uncertainty, m.coverage_factor, m.decision_rule, m.rule_origin, m.limit_source "
                 "FROM measurements m JOIN steps s ON s.id = m.step_id WHERE s.run_id = ? AND s.superseded_by IS NULL "
                 "ORDER BY m.id",
                 (run_id,),

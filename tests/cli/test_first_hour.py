@@ -138,6 +138,7 @@ steps:
     resistor: ptna_x_zero
     nominal: 0
     tolerance: 1
+    source: provisional
     unit: V
     name: zero
 """,

@@ -52,6 +52,7 @@ STEPS = """\
         value: $e.error_deg
         low: 0
         high: $limit
+        source: provisional
         unit: deg
 """
 
@@ -116,6 +117,7 @@ ABORTING = """\
     kind: check
     value: $v
     high: 1
+    source: provisional
     on_fail: abort
   - id: never
     kind: instruction
@@ -184,6 +186,7 @@ def test_a_missing_value_fails_the_step_that_needs_it(tmp_path: Path, store) -> 
     kind: check
     value: $az.psi_deg
     low: 0
+    source: provisional
 """
     proc = procedure(tmp_path, steps, parameters="  text: {value: [1]}\n")
     session, run_id = start(store, proc, ScriptedOperator(["next"]))

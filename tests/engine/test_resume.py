@@ -47,6 +47,7 @@ steps:
         value: $e.error_deg
         nominal: 0
         tolerance: 0.5
+        source: provisional
 """
 
 

@@ -75,7 +75,7 @@ CASES = [
         "unknown function 'teleport'",
     ),
     (
-        "  - id: a\n    kind: check\n    value: $nothing\n    low: 0\n",
+        "  - id: a\n    kind: check\n    value: $nothing\n    low: 0\n    source: provisional\n",
         11,
         12,
         "$nothing names nothing produced before this point",
@@ -98,7 +98,7 @@ CASES = [
     ("  - id: a\n    kind: instruction\n    text: 'Set {psi}'\n", 9, 5, "shows {psi}"),
     (
         "  - id: m\n    kind: measure\n    instrument: voltmeter_x\n    name: u\n"
-        "  - id: c\n    kind: check\n    value: $u.mean\n    low: 0\n",
+        "  - id: c\n    kind: check\n    value: $u.mean\n    low: 0\n    source: provisional\n",
         15,
         12,
         "has no field 'mean'",
@@ -106,7 +106,7 @@ CASES = [
     (
         "  - id: l\n    kind: loop\n    matrix: {k: [1, 2]}\n    steps:\n"
         "      - id: m\n        kind: measure\n        instrument: voltmeter_x\n        name: u\n"
-        "  - id: c\n    kind: check\n    value: $u\n    low: 0\n",
+        "  - id: c\n    kind: check\n    value: $u\n    low: 0\n    source: provisional\n",
         19,
         12,
         "$u names nothing",

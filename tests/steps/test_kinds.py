@@ -30,6 +30,7 @@ steps:
     value: $eps.{field}
     nominal: 0
     tolerance: 360
+    source: provisional
 """
 
 

@@ -50,6 +50,7 @@ steps:
     value: $verticality
     nominal: 0
     tolerance: $verticality_deg
+    source: provisional
     unit: deg
     on_fail: abort
   - id: sighting_platform
@@ -95,6 +96,7 @@ steps:
     resistor: ptna_x_zero
     nominal: 0
     tolerance: $zero_trim_tolerance_v
+    source: provisional
     unit: V
     name: axx_zero_trim
   - id: axx_zero_after
@@ -140,6 +142,7 @@ steps:
     resistor: ptna_x_scale
     nominal: $accel_target.u_up_v
     tolerance: $accel_target.tolerance_v
+    source: provisional
     unit: V
     name: axx_scale_trim
   - id: axx_up_after
@@ -169,6 +172,8 @@ steps:
     value: $axx_after.zero_v
     nominal: 0
     tolerance: $zero_tolerance_v
+    source: provisional
+    standard_uncertainty: $axx_after.zero_u_v
     unit: V
     name: axx_zero
   - id: axx_scale_check
@@ -177,6 +182,8 @@ steps:
     value: $axx_after.scale_v_per_ms2
     nominal: $accel_scale_v_per_ms2
     tolerance: $accel_target.scale_tolerance_v_per_ms2
+    source: provisional
+    standard_uncertainty: $axx_after.scale_u_v_per_ms2
     unit: V/(m/s²)
     name: axx_scale
   - id: axy_horizontal
@@ -196,6 +203,7 @@ steps:
     resistor: ptna_y_zero
     nominal: 0
     tolerance: $zero_trim_tolerance_v
+    source: provisional
     unit: V
     name: axy_zero_trim
   - id: axy_zero_after
@@ -241,6 +249,7 @@ steps:
     resistor: ptna_y_scale
     nominal: $accel_target.u_up_v
     tolerance: $accel_target.tolerance_v
+    source: provisional
     unit: V
     name: axy_scale_trim
   - id: axy_up_after
@@ -270,6 +279,8 @@ steps:
     value: $axy_after.zero_v
     nominal: 0
     tolerance: $zero_tolerance_v
+    source: provisional
+    standard_uncertainty: $axy_after.zero_u_v
     unit: V
     name: axy_zero
   - id: axy_scale_check
@@ -278,6 +289,8 @@ steps:
     value: $axy_after.scale_v_per_ms2
     nominal: $accel_scale_v_per_ms2
     tolerance: $accel_target.scale_tolerance_v_per_ms2
+    source: provisional
+    standard_uncertainty: $axy_after.scale_u_v_per_ms2
     unit: V/(m/s²)
     name: axy_scale
   - id: sa1_omega
@@ -303,6 +316,7 @@ steps:
     resistor: updus_x
     nominal: 0
     tolerance: $zero_trim_tolerance_v
+    source: provisional
     unit: V
     name: dusx_zero_trim
   - id: dusx_zero_after
@@ -340,6 +354,7 @@ steps:
     resistor: ptnd_x
     nominal: $dusx_target.u_meridian_v
     tolerance: $dusx_target.tolerance_v
+    source: provisional
     unit: V
     name: dusx_scale_trim
   - id: dusx_meridian_after
@@ -359,6 +374,8 @@ steps:
     value: $dusx_after.zero_v
     nominal: 0
     tolerance: $zero_tolerance_v
+    source: provisional
+    standard_uncertainty: $dusx_after.zero_u_v
     unit: V
     name: dusx_zero
   - id: dusx_scale_check
@@ -367,6 +384,8 @@ steps:
     value: $dusx_after.scale_dph_per_v
     nominal: $dus_scale_dph_per_v
     tolerance: $dusx_target.scale_tolerance_dph_per_v
+    source: provisional
+    standard_uncertainty: $dusx_after.scale_u_dph_per_v
     unit: (°/h)/V
     name: dusx_scale
   - id: dusy_east
@@ -387,6 +406,7 @@ steps:
     resistor: updus_y
     nominal: 0
     tolerance: $zero_trim_tolerance_v
+    source: provisional
     unit: V
     name: dusy_zero_trim
   - id: dusy_zero_after
@@ -424,6 +444,7 @@ steps:
     resistor: ptnd_y
     nominal: $dusy_target.u_meridian_v
     tolerance: $dusy_target.tolerance_v
+    source: provisional
     unit: V
     name: dusy_scale_trim
   - id: dusy_meridian_after
@@ -443,6 +464,8 @@ steps:
     value: $dusy_after.zero_v
     nominal: 0
     tolerance: $zero_tolerance_v
+    source: provisional
+    standard_uncertainty: $dusy_after.zero_u_v
     unit: V
     name: dusy_zero
   - id: dusy_scale_check
@@ -451,6 +474,8 @@ steps:
     value: $dusy_after.scale_dph_per_v
     nominal: $dus_scale_dph_per_v
     tolerance: $dusy_target.scale_tolerance_dph_per_v
+    source: provisional
+    standard_uncertainty: $dusy_after.scale_u_dph_per_v
     unit: (°/h)/V
     name: dusy_scale
   - id: sa1_safe

@@ -57,6 +57,7 @@ steps:
     value: $verticality
     nominal: 0
     tolerance: $verticality_deg
+    source: provisional
     unit: deg
     on_fail: abort
   - id: sighting_platform
@@ -114,6 +115,7 @@ steps:
         value: $error.error_deg
         nominal: 0
         tolerance: $azimuth_tolerance_deg
+        source: provisional
         unit: deg
   - id: dus_reset
     kind: set

@@ -137,6 +137,7 @@ steps:
         value: $errors.psi_error_deg
         nominal: 0
         tolerance: $psi_tolerance_deg
+        source: provisional
         unit: deg
       - id: check_theta
         kind: check
@@ -144,6 +145,7 @@ steps:
         value: $errors.theta_error_deg
         nominal: 0
         tolerance: $tilt_tolerance_deg
+        source: provisional
         unit: deg
       - id: check_phi
         kind: check
@@ -151,4 +153,5 @@ steps:
         value: $errors.phi_error_deg
         nominal: 0
         tolerance: $tilt_tolerance_deg
+        source: provisional
         unit: deg

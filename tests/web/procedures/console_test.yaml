@@ -37,4 +37,5 @@ steps:
         value: $u
         low: 0
         high: $limit
+        source: provisional
         unit: V
