@@ -68,6 +68,17 @@ def decide(value: float, low: float | None, high: float | None, rule: str, expan
     return "pass" if margin >= expanded_u else "conditional"
 
 
+def combined(verdicts: list[str | None], complete: bool) -> str:
+    """A stage's verdict from its checks': fail when one failed; else incomplete unless every check
+    was made (``complete``); else a conditional pass when one was conditional — a stage with a value in
+    its guard band is not a plain pass — and pass when all passed."""
+    if "fail" in verdicts:
+        return "fail"
+    if not complete or None in verdicts:
+        return "incomplete"
+    return "conditional" if "conditional" in verdicts else "pass"
+
+
 def source_text(kind: str, reference: str = "") -> str:
     """The stored form of a limit's source: ``provisional``, ``specification: …``, ``instruction: …``."""
     return kind if kind == PROVISIONAL else f"{kind}: {reference}"

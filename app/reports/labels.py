@@ -12,7 +12,7 @@ from collections.abc import Mapping
 
 from markupsafe import Markup
 
-from app.reports import metrology_labels
+from app.reports import decision_labels, metrology_labels
 from drivers import texts
 from drivers.texts import LANGS
 
@@ -504,11 +504,12 @@ _TERMS: dict[str, dict[str, dict[str, str]]] = {
 }
 
 
-for _lang in LANGS:
-    _LABELS[_lang].update(metrology_labels.LABELS[_lang])
-for _kind, _table in metrology_labels.TERMS.items():
+for _module in (metrology_labels, decision_labels):
     for _lang in LANGS:
-        _TERMS.setdefault(_kind, {}).setdefault(_lang, {}).update(_table[_lang])
+        _LABELS[_lang].update(_module.LABELS[_lang])
+    for _kind, _table in _module.TERMS.items():
+        for _lang in LANGS:
+            _TERMS.setdefault(_kind, {}).setdefault(_lang, {}).update(_table[_lang])
 
 
 def _check_same_keys() -> None:

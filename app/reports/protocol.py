@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from app.maths.uncertainty import Budget
+from app.reports.decisions import Decisions, decisions
 from app.reports.deviations import Deviations, deviations
 from app.reports.labels import Labels
 from app.reports.registry import ProtocolRecord
@@ -73,6 +74,7 @@ class Protocol:
     instruments: list[Instrument]
     parts: list[Part]
     deviations: Deviations
+    decisions: Decisions
 
 
 def _instruments(runs: Sequence[StageRun]) -> list[Instrument]:
@@ -113,4 +115,5 @@ def build(store: Store, record: ProtocolRecord) -> Protocol:
         instruments=_instruments(runs),
         parts=[_part(store, run) for run in runs],
         deviations=deviations(runs),
+        decisions=decisions(runs),
     )

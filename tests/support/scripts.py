@@ -17,7 +17,7 @@ LATIN_IN_RUSSIAN = {
     # designations and symbols that are Latin in Russian too
     "OX", "OY", "OZ", "SA1", "K_a", "g0", "sin", "Guide",
     # standards, formats and the commands a text names
-    "ISO", "IEC", "GUM", "WGS", "PDF", "HTML", "PAdES", "CMS", "SHA", "p7s", "YAML", "CSV", "A", "B",
+    "ISO", "IEC", "ILAC", "G8", "GUM", "WGS", "PDF", "HTML", "PAdES", "CMS", "SHA", "p7s", "YAML", "CSV", "A", "B",
     "npo", "report", "verify", "users", "add", "serve", "Enter", "Ctrl", "C", "HP", "rev", "TLS",
     # the protocol numbers, Latin in both languages (NPO-2026-0001)
     "NPO",

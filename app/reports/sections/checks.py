@@ -18,8 +18,10 @@ class Checks:
 
     @property
     def verdict(self) -> str | None:
-        """pass when no check failed; a failed check leaves the section incomplete, not failed."""
-        return None if any(row["verdict"] == "fail" for row in self.rows) else "pass"
+        """pass when no check failed, a conditional pass when one was; a failed check leaves the section
+        incomplete, not failed."""
+        verdicts = [row["verdict"] for row in self.rows]
+        return None if "fail" in verdicts else "conditional" if "conditional" in verdicts else "pass"
 
 
 class ChecksSection(Section):

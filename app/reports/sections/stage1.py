@@ -15,6 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
+from app.procedures.decision import combined
 from app.procedures.model import Procedure
 from app.reports.labels import Labels
 from app.reports.plots import trend_plot
@@ -119,13 +120,8 @@ def stage1(store: Store, run: StageRun) -> Stage1:
                 by_run.get((run.run_id, *key)),
             )
         )
-    trims = [r.trim.verdict for r in rows if r.trim is not None]
-    if "fail" in trims:
-        verdict = "fail"
-    elif rows and all(v == "pass" for v in trims) and run.info["status"] == "passed":
-        verdict = "pass"
-    else:
-        verdict = "incomplete"
+    checked = [row["verdict"] for named in run.measured.values() for row in named.values() if row["verdict"]]
+    verdict = combined(checked, bool(rows) and run.info["status"] == "passed")
     return Stage1(run, rows, run.value(VERTICALITY.at(), VERTICALITY.value()), history, verdict)
 
 

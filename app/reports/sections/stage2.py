@@ -28,6 +28,7 @@ from matplotlib.ticker import MaxNLocator
 
 from app.figures import WIDTH_IN, style, to_svg
 from app.maths.uncertainty import Budget
+from app.procedures.decision import combined
 from app.procedures.model import Procedure
 from app.reports.budgets import StationInputs, largest, stage2_mean_budget, stage2_series_budget
 from app.reports.labels import Labels
@@ -262,13 +263,7 @@ def stage2(run: StageRun) -> Stage2:
     for s in series:
         grouped.setdefault(s.condition, []).append(s)
     conditions = [_condition(members, inputs) for members in grouped.values()]
-    verdicts = [s.verdict for s in series]
-    if "fail" in verdicts:
-        verdict = "fail"
-    elif series and all(v == "pass" for v in verdicts) and run.info["status"] == "passed":
-        verdict = "pass"
-    else:
-        verdict = "incomplete"
+    verdict = combined([s.verdict for s in series], bool(series) and run.info["status"] == "passed")
     samplings = {
         (s.estimates.sampling, s.estimates.step_deg): None
         for s in series

@@ -17,6 +17,7 @@ from matplotlib.figure import Figure
 from app.calibration_chain import recorded_values
 from app.figures import WIDTH_IN, style, to_svg
 from app.maths.uncertainty import Budget
+from app.procedures.decision import combined
 from app.procedures.model import Procedure
 from app.reports.budgets import Reading, StationInputs, largest, stage3_budget
 from app.reports.labels import Labels
@@ -95,8 +96,7 @@ class Stage3:
     positions: list[Position]
     summaries: dict[str, AngleSummary]
     verdict: str
-    """pass when every position is complete and every check passed; fail when a check failed;
-    incomplete otherwise."""
+    """`app.procedures.decision.combined` of every position's checks."""
     calibration: CalibrationUsed | None = None
     """None for a run recorded before the calibration chain (it took the nominal K_a and no zero)."""
 
@@ -187,12 +187,10 @@ def stage3(run: StageRun, calibration: CalibrationUsed | None = None) -> Stage3:
         _position(run, index, scope, inputs) for index, scope in enumerate(run.loop_scopes(POSITIONS.path), start=1)
     ]
     summaries = {angle: _summary(angle, positions) for angle in ANGLES}
-    if any(s.failed for s in summaries.values()):
-        verdict = "fail"
-    elif positions and all(p.complete for p in positions) and run.info["status"] == "passed":
-        verdict = "pass"
-    else:
-        verdict = "incomplete"
+    verdicts = [a.verdict for p in positions for a in p.angles.values()]
+    verdict = combined(
+        verdicts, bool(positions) and all(p.complete for p in positions) and run.info["status"] == "passed"
+    )
     return Stage3(run, positions, summaries, verdict, calibration)
 
 
