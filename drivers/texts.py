@@ -616,6 +616,10 @@ TEXTS: dict[str, dict[str, str]] = {
         "en": "campaign finished in {seconds} s, status: {status}; results in {database}",
     },
     "demo.protocols": {"ru": "протоколы:", "en": "protocols:"},
+    "summary.conditional": {
+        "ru": "условно годен (в защитной полосе): {count} — {steps}; это не безусловное «пройден»",
+        "en": "conditional pass (within the guard band): {count}, {steps}; not a plain pass",
+    },
     "summary.operator": {"ru": "Имитатор оператора", "en": "Simulated operator"},
     "summary.run": {"ru": "прогон", "en": "run"},
     "summary.stage": {"ru": "этап", "en": "stage"},

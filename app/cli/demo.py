@@ -102,7 +102,7 @@ def _result(store: Store, run_id: int, info: dict[str, Any], titles: dict[str, s
         parts.append(text("summary.errors", lang, errors=", ".join(worst)))
     checks = [m for group in groups.values() for m in group]
     if checks:
-        passed = sum(1 for m in checks if m["verdict"] == "pass")
+        passed = sum(1 for m in checks if m["verdict"] != "fail")  # a conditional pass is within its limits
         parts.append(text("summary.checks", lang, passed=passed, total=len(checks)))
     return "; ".join(parts)
 

@@ -34,7 +34,7 @@ from app.storage.connection import is_server, shown
 from app.storage.journal import JournaledStore, lab_station_id, station_store
 from app.storage.store import Store, count_states
 from drivers.operator import TerminalOperator
-from drivers.texts import limits, number, quantity
+from drivers.texts import limits, number, quantity, text
 
 
 def _add_bench(parser: argparse.ArgumentParser, required: bool) -> None:
@@ -169,6 +169,10 @@ def _summary(store: Store, run_id: int) -> None:
     failed = [path for path, state in final.items() if state in ("failed", "error")]
     if failed:
         print("  not passed: " + ", ".join(failed[:10]) + (" …" if len(failed) > 10 else ""))
+    conditional = [m["step_path"] for m in info["measurements"] if m["verdict"] == "conditional"]
+    if conditional:
+        listed = ", ".join(conditional[:10]) + (" …" if len(conditional) > 10 else "")
+        print("  " + text("summary.conditional", info["lang"], count=len(conditional), steps=listed))
     print(f"  results: {shown(store.path)} (npo runs show {run_id} --db {shown(store.path)})")
     if isinstance(store, JournaledStore):
         on_server = store.server_run_id(run_id)
@@ -300,6 +304,8 @@ def _runs_show(args: argparse.Namespace) -> int:
             m["name"],
             quantity(m["value"], m["unit"], "en"),
             limits(m["low"], m["high"], m["unit"], "en"),
+            quantity(m["expanded_uncertainty"], m["unit"], "en") if m["expanded_uncertainty"] is not None else "—",
+            m["decision_rule"] or "—",
             m["verdict"],
         ]
         for m in info["measurements"]
@@ -307,6 +313,6 @@ def _runs_show(args: argparse.Namespace) -> int:
     ]
     if checks:
         print()
-        for line in table_lines(("step", "value", "measured", "limits", "verdict"), checks, right=(2,)):
+        for line in table_lines(("step", "value", "measured", "limits", "U", "rule", "verdict"), checks, right=(2, 4)):
             print(f"  {line}")
     return 0

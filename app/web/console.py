@@ -169,6 +169,7 @@ class Console:
             "checks": checks,
             "counts": counts,
             "failed": sum(1 for c in checks if c["verdict"] == "fail"),
+            "conditional": sum(1 for c in checks if c["verdict"] == "conditional"),
             "constants": self._constants(runs, self.where_of(info)) if lang else [],
             "stages": [self._stage(r, lang, self.where_of(info)) for r in (info["children"] or [info])] if lang else [],
         }
@@ -210,6 +211,7 @@ class Console:
         listed = sorted(groups.values(), key=lambda g: (g["scope"] != "", _scope_number(g["scope"])))
         for group in listed:
             group["failed"] = sum(1 for c in group["checks"] if c["verdict"] == "fail")
+            group["conditional"] = sum(1 for c in group["checks"] if c["verdict"] == "conditional")
         return {
             "run_id": run["run_id"],
             "title": stage.title(lang),

@@ -269,6 +269,10 @@ TEXTS: dict[str, dict[str, str]] = {
     },
     "run.checks_of": {"ru": "проверок", "en": "checks"},
     "run.checks_failed": {"ru": "не пройдено", "en": "failed"},
+    "run.checks_conditional": {
+        "ru": "условно годны (в защитной полосе)",
+        "en": "conditional passes (within the guard band)",
+    },
     "run.stage": {"ru": "Этап", "en": "Stage"},
     "run.condition": {"ru": "Условие", "en": "Condition"},
     "col.before": {"ru": "До подстройки", "en": "Before trimming"},

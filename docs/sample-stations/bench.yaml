@@ -4,6 +4,7 @@
 # Modbus units on an RS-485 line (Modbus RTU) instead of the gateway.
 # See docs/instruments.md for every key. Check it with:  npo instruments check --station bench.yaml
 station_id: bench-1            # this bench's name in the laboratory, recorded with every run
+decision_rule: simple          # simple | guarded acceptance (ILAC-G8): docs/procedures.md#limits-and-decision-rules
 site:
   name: Laboratory 12
   latitude_deg: 55.75          # φ0, degrees, positive North
