@@ -25,7 +25,7 @@ from app.procedures.loader import included, load
 from app.procedures.model import Procedure
 from app.procedures.nodes import ProcedureError
 from app.procedures.stand_limits import stand_limit_problems
-from app.station import Instruments, Station, open_instruments
+from app.station import Instruments, Station, accuracy_u_deg, open_instruments
 from app.storage.store import IncludedProcedure, InstrumentInfo, RunInfo, Store
 from drivers.errors import DriverError
 from drivers.protocols import Operator
@@ -237,6 +237,7 @@ class Session:
             run_child=self._run_child,
             resumed=resumed,
             station_rule=self.bench.station.decision_rule,
+            accuracy=accuracy_u_deg(self.bench.station),
         )
         return engine.run()
 

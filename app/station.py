@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import datetime as dt
 import importlib
+import math
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -128,6 +129,27 @@ DRIVERS: dict[str, DriverSpec] = {
     "sim_conditions": DriverSpec("drivers.sim.control", "SimConditions", _SIM_CONTROL, operator=True),
     "sim_trims": DriverSpec("drivers.sim.control", "SimTrims", _SIM_CONTROL, operator=True),
 }
+
+
+ACCURACY_FIELDS = {name: f"{name}_u_deg" for name in ("gyrocompass", "quadrant", "dividing_head")}
+"""The hand-read instruments whose station entry may state an ``accuracy_arcsec``, and the field of
+``$accuracy`` (a procedure's reference) that gives the standard uncertainty of their reading."""
+
+
+def accuracy_u_deg(station: Station) -> dict[str, float]:
+    """``$accuracy``: the standard uncertainty of each hand-read instrument's reading, in degrees, from
+    the accuracy its station entry states — a limit of error (rectangular, u = a/√3) unless its
+    ``accuracy_distribution`` says it is a standard deviation (normal, u = a). An instrument whose
+    entry states none is absent: a check that needs it finds its U not known."""
+    found = {}
+    for name, field_name in ACCURACY_FIELDS.items():
+        config = station.instruments.get(name)
+        accuracy = config.options.get("accuracy_arcsec") if config is not None else None
+        if accuracy is None:
+            continue
+        normal = config.options.get("accuracy_distribution", "rectangular") == "normal"
+        found[field_name] = float(accuracy) / 3600.0 / (1.0 if normal else math.sqrt(3.0))
+    return found
 
 
 @dataclass(frozen=True)

@@ -20,13 +20,18 @@ class Values:
     """Scope → name → {"" (the main value) or field: value}."""
 
     def __init__(
-        self, parameters: Mapping[str, Any], site: Mapping[str, float], calibration: Mapping[str, float] | None = None
+        self,
+        parameters: Mapping[str, Any],
+        site: Mapping[str, float],
+        calibration: Mapping[str, float] | None = None,
+        accuracy: Mapping[str, float] | None = None,
     ) -> None:
         self._scopes: dict[str, dict[str, dict[str, Any]]] = {
             "": {name: {"": value} for name, value in parameters.items()}
         }
         self._scopes[""]["site"] = dict(site)
         self._scopes[""]["calibration"] = dict(calibration or {})
+        self._scopes[""]["accuracy"] = dict(accuracy or {})
 
     def bind(self, occurrence: Occurrence) -> None:
         for loop in occurrence.loops:

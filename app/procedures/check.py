@@ -2,8 +2,9 @@
 
 Every reference must name something already produced at that point of the procedure: a parameter,
 the site (`$site.latitude_deg`, `$site.g_ms2`, `$site.height_m`), the device's stage-1 calibration
-(`$calibration.accel_x_scale_v_per_ms2`, …: app.calibration_chain), a loop variable in scope, or a
-value of an earlier step. A loop's values stay inside the loop.
+(`$calibration.accel_x_scale_v_per_ms2`, …: app.calibration_chain), a hand-read instrument's stated
+accuracy as a standard uncertainty (`$accuracy.quadrant_u_deg`, …: app.station.accuracy_u_deg), a loop
+variable in scope, or a value of an earlier step. A loop's values stay inside the loop.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from app.calibration_chain import FIELDS as CALIBRATION_FIELDS
 from app.engine.actions import ACTIONS, Action
 from app.procedures.model import Procedure, Ref, Step, Where
 from app.procedures.nodes import Problems
+from app.station import ACCURACY_FIELDS
 from app.steps.kind import Produced, Scope, placeholders
 from app.steps.registry import KINDS
 from drivers.vocabulary import INSTRUMENTS
@@ -67,6 +69,7 @@ class Checker:
         scope = Scope({name: Produced(True) for name in procedure.parameters})
         scope.names["site"] = Produced(False, SITE_FIELDS)
         scope.names["calibration"] = Produced(False, frozenset(CALIBRATION_FIELDS))
+        scope.names["accuracy"] = Produced(False, frozenset(ACCURACY_FIELDS.values()))
         self.steps(procedure.steps, scope)
         self.problems.raise_if_any()
 

@@ -14,7 +14,7 @@ from app.procedures.loader import load
 from app.procedures.nodes import ProcedureError
 from app.procedures.shipped import shipped_paths
 from app.session import Bench, Session
-from app.station import parse_station
+from app.station import accuracy_u_deg, parse_station
 from drivers.operator import ScriptedOperator
 
 TOLERANCE = 0.5
@@ -205,3 +205,34 @@ def test_every_shipped_limit_is_provisional() -> None:
     limits = [step for procedure in procedures for step in procedure.walk() if step.kind in ("check", "adjust")]
     assert len(limits) > 10
     assert {step.spec.get("source") for step in limits} == {"provisional"}
+
+
+QUADRANT = "instruments:\n  quadrant: {driver: manual_quadrant, accuracy_arcsec: 36}\n"
+
+
+def test_a_hand_read_instruments_stated_accuracy_gives_u(store, tmp_path) -> None:
+    """36″ as a limit of error is u = 0.01°/√3; U = 2u guards the limit; with no stated accuracy U is not
+    known and the value is a conditional pass."""
+    extra = "    source: provisional\n    rule: guarded\n    standard_uncertainty: $accuracy.quadrant_u_deg\n"
+    path = _procedure(tmp_path, _check("level", extra))
+    station = NO_INSTRUMENTS.replace("instruments: {}\n", QUADRANT)
+    u_expanded = 2 * 0.01 / 3**0.5
+    _, inside, _ = _run(store, path, 0.5 - u_expanded - 1e-6, station)
+    assert inside["level"]["verdict"] == "pass"
+    assert inside["level"]["expanded_uncertainty"] == pytest.approx(u_expanded)
+    _, edge, _ = _run(store, path, 0.5 - u_expanded + 1e-6, station)
+    assert edge["level"]["verdict"] == "conditional"
+    _, unknown, _ = _run(store, path, 0.0)
+    assert (unknown["level"]["verdict"], unknown["level"]["expanded_uncertainty"]) == ("conditional", None)
+
+
+def test_accuracy_as_the_certificate_states_it() -> None:
+    station = parse_station(
+        NO_INSTRUMENTS.replace(
+            "instruments: {}\n",
+            "instruments:\n  gyrocompass: {driver: manual_gyrocompass, accuracy_arcsec: 18, accuracy_distribution: normal}\n"
+            "  dividing_head: {driver: manual_dividing_head, accuracy_arcsec: 18}\n",
+        ),
+        "station.yaml",
+    )
+    assert accuracy_u_deg(station) == pytest.approx({"gyrocompass_u_deg": 0.005, "dividing_head_u_deg": 0.005 / 3**0.5})

@@ -58,6 +58,7 @@ steps:
     nominal: 0
     tolerance: $verticality_deg
     source: provisional
+    standard_uncertainty: $accuracy.quadrant_u_deg
     unit: deg
     on_fail: abort
   - id: sighting_platform
