@@ -145,7 +145,7 @@ def accuracy_u_deg(station: Station) -> dict[str, float]:
     for name, field_name in ACCURACY_FIELDS.items():
         config = station.instruments.get(name)
         accuracy = config.options.get("accuracy_arcsec") if config is not None else None
-        if accuracy is None:
+        if config is None or accuracy is None:
             continue
         normal = config.options.get("accuracy_distribution", "rectangular") == "normal"
         found[field_name] = float(accuracy) / 3600.0 / (1.0 if normal else math.sqrt(3.0))
