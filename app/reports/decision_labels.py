@@ -98,13 +98,13 @@ TERMS: dict[str, dict[str, dict[str, str]]] = {
             "step": "в проверке методики",
             "procedure": "в методике",
             "station": "в файле стенда",
-            "default": "нигде: по умолчанию",
+            "default": "ни в методике, ни в файле стенда (по умолчанию)",
         },
         "en": {
             "step": "the procedure's check",
             "procedure": "the procedure",
             "station": "the station file",
-            "default": "neither procedure nor station file: the default",
+            "default": "neither the procedure nor the station file (the default)",
         },
     },
 }

@@ -60,6 +60,15 @@ class Decisions:
         return [(rule, list(found[rule])) for rule in ("simple", "guarded") if rule in found]
 
     @property
+    def one_rule(self) -> bool:
+        """Every check followed the same rule chosen in the same place: the words above say it once."""
+        return len({(row.rule, row.origin) for row in self.rows}) == 1
+
+    @property
+    def guarded(self) -> bool:
+        return any(row.rule == "guarded" for row in self.rows)
+
+    @property
     def unrecorded(self) -> bool:
         return any(row.rule is None for row in self.rows)
 
