@@ -62,18 +62,6 @@ def test_at_level_the_tilts_enter_through_tan_latitude() -> None:
     assert (c.axis_tilt_x, c.axis_tilt_y) == pytest.approx((-tan_lat * s, tan_lat * co), abs=1e-12)
 
 
-def _tilted_platform_eps_n(psi: float, theta: float, phi: float, lat: float, a_x: float, a_y: float) -> float:
-    """εN as the ДУС sees it when the platform turns about Z + a_X·X + a_Y·Y (a in radians): the
-    phase of ω's projection on the plane normal to that axis, from the projection of X on it."""
-    omega = forward.earth_rate_body(psi, theta, phi, lat)
-    axis = np.array([a_x, a_y, 1.0])
-    axis /= np.linalg.norm(axis)
-    first = np.array([1.0, 0.0, 0.0]) - axis[0] * axis
-    first /= np.linalg.norm(first)
-    second = np.cross(axis, first)
-    return math.degrees(math.atan2(omega @ second, omega @ first))
-
-
 @settings(max_examples=150, deadline=None)
 @given(**positions, direction=st.floats(0.0, 360.0))
 def test_the_axis_tilt_sensitivity_against_a_tilted_platform(
@@ -82,7 +70,7 @@ def test_the_axis_tilt_sensitivity_against_a_tilted_platform(
     tilt = math.radians(0.01)
     a_x, a_y = tilt * math.cos(math.radians(direction)), tilt * math.sin(math.radians(direction))
     true_eps = forward.eps_n_deg(psi, theta, phi, lat)
-    seen_eps = _tilted_platform_eps_n(psi, theta, phi, lat, a_x, a_y)
+    seen_eps = forward.tilted_platform_eps_n_deg(psi, theta, phi, lat, a_x, a_y)
     solved = azimuth_from(theta, phi, seen_eps, lat).psi_deg
     c = psi_sensitivities(psi, theta, phi, true_eps, lat)
     # Ψ_true = Ψ_solved + c_x·a_X + c_y·a_Y to first order in the tilt (a in degrees here)

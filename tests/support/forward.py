@@ -87,3 +87,15 @@ def azimuth_roots(
             if not any(abs((root - r + 180) % 360 - 180) < 1e-6 for r, _, _ in roots):
                 roots.append((root, along(root), gain))
     return roots
+
+
+def tilted_platform_eps_n_deg(psi: float, theta: float, phi: float, lat: float, a_x: float, a_y: float) -> float:
+    """εN as the ДУС sees it when the platform turns about Z + a_X·X + a_Y·Y (a in radians): the
+    phase of ω's projection on the plane normal to that axis, from the projection of X on it."""
+    omega = earth_rate_body(psi, theta, phi, lat)
+    axis = np.array([a_x, a_y, 1.0])
+    axis /= np.linalg.norm(axis)
+    first = np.array([1.0, 0.0, 0.0]) - axis[0] * axis
+    first /= np.linalg.norm(first)
+    second = np.cross(axis, first)
+    return math.degrees(math.atan2(omega @ second, omega @ first))
