@@ -100,7 +100,7 @@ def simulated_operator(station: Station, lang: str, **options: Any) -> Any:
     gyro = {
         k: v
         for k, v in (gyrocompass.options if gyrocompass else {}).items()
-        if k in ("mirror_offset_deg", "accuracy_arcsec", "accuracy_distribution")
+        if k in ("accuracy_arcsec", "accuracy_distribution")
     }
     return SimulatedOperator(
         host=control.options.get("host", "127.0.0.1"),

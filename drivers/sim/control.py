@@ -33,6 +33,9 @@ request may write several groups, applied all or nothing in the order below.
 12–27 KNOBS               the 8 trim knob positions (turns, float32 each), in the order of
                           `drivers.sim.model.KNOBS`: ptna_x_zero, ptna_x_scale, ptna_y_zero,
                           ptna_y_scale, updus_x, updus_y, ptnd_x, ptnd_y.
+28–29 HEAD_ANGLE_DEG      the dividing head's angle, degrees: writing it turns the device about
+                          its Z (the spindle) by the difference from the angle before (0 at the
+                          start). Reads back the angle last set.
 ====  ==================  =====================================================================
 
 Input registers (the truth, read only):
@@ -56,6 +59,8 @@ Input registers (the truth, read only):
 48    SIM_TIME_S          simulated time, s
 50,52 ACCEL_VOLTS_X/Y     accelerometer converter outputs without noise, V
 54,56 DUS_VOLTS_X/Y       ДУС channel outputs without noise (at the delayed platform angle), V
+58    MIRROR_AZIMUTH_DEG  azimuth of the normal of the mirror on the platform, what the
+                          gyrocompass sights (`drivers.sim.model.DeviceModel.mirror_azimuth_deg`)
 100   IDENTITY            32 ASCII characters, as on the other units
 ====  ==================  =====================================================================
 """
@@ -77,6 +82,7 @@ from drivers.sim.geometry import MOUNT_AXES, POINTINGS, MountAxis, Pointing
 from drivers.sim.modbus_server import (
     C_ATTITUDE,
     C_DELAY,
+    C_HEAD_ANGLE,
     C_HOLDING_COUNT,
     C_KNOBS,
     C_MOUNT,
@@ -119,6 +125,8 @@ class SimTruth:
     introduced_delay_s: float
     introduced_noise_v: float
     knobs: Mapping[str, float]
+    mirror_azimuth_deg: float
+    head_angle_deg: float
 
 
 def _floats(registers: list[int], start: int, count: int) -> list[float]:
@@ -209,6 +217,20 @@ class SimControl:
         delay, noise = _floats(self._link.read_holding_registers(C_DELAY, 4), 0, 2)
         return delay, noise
 
+    def set_head_angle(self, angle_deg: float) -> None:
+        """Turn the dividing head to ``angle_deg`` (the device turns about its Z by the difference)."""
+        if not math.isfinite(angle_deg):
+            raise ValueError(f"the dividing head's angle must be a finite number of degrees, not {angle_deg!r}")
+        self._link.write_registers(
+            C_HEAD_ANGLE,
+            float_to_registers(angle_deg),
+            idempotent=True,
+            sent=f"write HEAD_ANGLE_DEG (registers {C_HEAD_ANGLE}-{C_HEAD_ANGLE + 1}) = {angle_deg:g}°",
+        )
+
+    def head_angle(self) -> float:
+        return _floats(self._link.read_holding_registers(C_HEAD_ANGLE, 2), 0, 1)[0]
+
     def knob(self, name: str) -> float:
         address = self._knob_address(name)
         return _floats(self._link.read_holding_registers(address, 2), 0, 1)[0]
@@ -242,7 +264,7 @@ class SimControl:
         t = self._link.read_input_registers(0, T_INPUT_COUNT)
         h = self._link.read_holding_registers(0, C_HOLDING_COUNT)
         f = _floats(t, 0, T_KNOB_TARGETS // 2)
-        tail = _floats(t, T_SEED + 2, 5)
+        tail = _floats(t, T_SEED + 2, 6)
         names = list(KNOBS)
         targets = dict(zip(names, _floats(t, T_KNOB_TARGETS, len(names)), strict=True))
         knobs = dict(zip(names, _floats(h, C_KNOBS, len(names)), strict=True))
@@ -276,6 +298,8 @@ class SimControl:
             introduced_delay_s=delay,
             introduced_noise_v=noise,
             knobs=knobs,
+            mirror_azimuth_deg=tail[5],
+            head_angle_deg=_floats(h, C_HEAD_ANGLE, 1)[0],
         )
 
 
@@ -377,8 +401,11 @@ class SimDividingHead(ManualDividingHead):
 
     `mount` asks the operator as the manual head does, then sends the mount command. Setting the
     spindle vertical levels the device (Z down, its azimuth kept); the horizontal spindle leaves the
-    attitude to the mounts that follow; `set_angle` is the manual head's (the simulator does not
-    turn the device with the spindle).
+    attitude to the mounts that follow; `set_angle` asks as the manual head does, then turns the
+    simulated head to the angle the operator reported, which turns the device about the spindle
+    (`drivers.sim.model.DeviceModel.set_head_angle_deg`). The head's own reading error is not
+    simulated: stage 2 sights the reference after each setting, so the error it measures does not
+    depend on it.
     """
 
     def __init__(
@@ -418,12 +445,20 @@ class SimDividingHead(ManualDividingHead):
             manual_mount(axis, pointing)
         self.control.mount(axis, pointing)
 
+    def set_angle(self, angle_deg: float) -> float:
+        reported = super().set_angle(angle_deg)
+        self.control.set_head_angle(reported)
+        return reported
+
     def established(self) -> dict[str, Any]:
-        """The device's attitude on the head (`drivers.protocols.Restorable`): where a spindle setting
-        or a mount left it depends on where it was before."""
-        return {"attitude_deg": list(self.control.attitude())}
+        """The device's attitude on the head and the head's angle (`drivers.protocols.Restorable`):
+        where a spindle setting, a mount or a turn left it depends on where it was before."""
+        return {"attitude_deg": list(self.control.attitude()), "head_angle_deg": self.control.head_angle()}
 
     def reestablish(self, state: Mapping[str, Any]) -> None:
+        """The head at its angle, then the device at its attitude (the turn of the head moves it)."""
+        if "head_angle_deg" in state:
+            self.control.set_head_angle(float(state["head_angle_deg"]))
         psi, theta, phi = (float(angle) for angle in state["attitude_deg"])
         self.control.set_attitude(psi, theta, phi)
 

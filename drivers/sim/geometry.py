@@ -85,17 +85,18 @@ def mount_euler(axis: str, pointing: str, psi_deg: float, platform_angle_deg: fl
 
 
 def mirror_normal_azimuth_deg(
-    attitude_deg: tuple[float, float, float], platform_angle_deg: float, mirror_offset_deg: float
+    platform_to_level: np.ndarray, platform_angle_deg: float, mirror_offset_deg: float
 ) -> float:
     """The azimuth (from North toward East, [0, 360)) of the normal of the mirror fixed on the platform.
 
     The normal lies in the platform's plane at ``mirror_offset_deg`` from the platform's X_П, and the
-    platform is turned by ``platform_angle_deg`` from the device's X toward its Y, so in the body it
-    is (cos β, sin β, 0) with β = ε + δ_m; the device's attitude carries it into the level frame,
-    where the gyrocompass sights its horizontal projection.
+    platform is turned by ``platform_angle_deg`` about its axis, from X toward Y, so in the platform's
+    frame at ε = 0 it is (cos β, sin β, 0) with β = ε + δ_m; ``platform_to_level`` (the device's
+    attitude matrix, times the platform's tilt in the device when its axis is tilted) carries it into
+    the level frame, where the gyrocompass sights its horizontal projection.
     """
     beta = math.radians(platform_angle_deg + mirror_offset_deg)
-    normal = euler_matrix(*attitude_deg) @ np.array([math.cos(beta), math.sin(beta), 0.0])
+    normal = np.asarray(platform_to_level, dtype=float) @ np.array([math.cos(beta), math.sin(beta), 0.0])
     return math.degrees(math.atan2(float(normal[1]), float(normal[0]))) % 360.0
 
 

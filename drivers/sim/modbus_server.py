@@ -346,7 +346,8 @@ class _RelayUnit:
 
 # sim-control unit (see drivers.sim.control for the documented map)
 C_ATTITUDE, C_MOUNT, C_DELAY, C_NOISE, C_KNOBS = 0, 6, 8, 10, 12
-C_HOLDING_COUNT = C_KNOBS + 2 * len(KNOBS)
+C_HEAD_ANGLE = C_KNOBS + 2 * len(KNOBS)
+C_HOLDING_COUNT = C_HEAD_ANGLE + 2
 (
     T_EPS_N,
     T_X_AZIMUTH,
@@ -367,7 +368,8 @@ C_HOLDING_COUNT = C_KNOBS + 2 * len(KNOBS)
 T_KNOB_TARGETS = 30
 T_SEED = T_KNOB_TARGETS + 2 * len(KNOBS)
 T_TIME, T_ACCEL_VOLTS_X, T_ACCEL_VOLTS_Y, T_DUS_VOLTS_X, T_DUS_VOLTS_Y = range(T_SEED + 2, T_SEED + 12, 2)
-T_INPUT_COUNT = T_DUS_VOLTS_Y + 2
+T_MIRROR_AZIMUTH = T_DUS_VOLTS_Y + 2
+T_INPUT_COUNT = T_MIRROR_AZIMUTH + 2
 
 
 class _ControlUnit:
@@ -406,6 +408,7 @@ class _ControlUnit:
         image += [*self.last_mount, *float_registers(self.introduced[0]), *float_registers(self.introduced[1])]
         for name in KNOBS:
             image += float_registers(m.knob(name))
+        image += float_registers(m.head_angle_deg())
         return image
 
     def input_image(self) -> list[int]:
@@ -431,7 +434,7 @@ class _ControlUnit:
                 *(m.knob_target(name) for name in KNOBS),
             ]
             seed = m.seed & 0xFFFFFFFF
-            tail = [m.t_s, u_ax, u_ay, m.dus_volts_clean("x"), m.dus_volts_clean("y")]
+            tail = [m.t_s, u_ax, u_ay, m.dus_volts_clean("x"), m.dus_volts_clean("y"), m.mirror_azimuth_deg()]
         image = [r for v in values for r in float_registers(float(v))]
         image += [seed >> 16, seed & 0xFFFF]
         image += [r for v in tail for r in float_registers(float(v))]
@@ -447,7 +450,7 @@ class _ControlUnit:
         new[address:end] = [int(v) for v in values]
         touched = set(range(address, end))
         groups = [(C_ATTITUDE, 6), (C_MOUNT, 2), (C_DELAY, 2), (C_NOISE, 2)]
-        groups += [(C_KNOBS + 2 * i, 2) for i in range(len(KNOBS))]
+        groups += [(C_KNOBS + 2 * i, 2) for i in range(len(KNOBS))] + [(C_HEAD_ANGLE, 2)]
         hit = [(start, size) for start, size in groups if touched & set(range(start, start + size))]
         if any(not set(range(start, start + size)) <= touched for start, size in hit):
             return ExcCodes.ILLEGAL_VALUE
@@ -481,6 +484,8 @@ class _ControlUnit:
         for i, name in enumerate(KNOBS):
             if C_KNOBS + 2 * i in starts:
                 m.set_knob(name, floats[C_KNOBS + 2 * i])
+        if C_HEAD_ANGLE in starts:
+            m.set_head_angle_deg(floats[C_HEAD_ANGLE])
         return None
 
     serve = _serve_registers

@@ -55,7 +55,16 @@ import numpy as np
 from drivers.sim.comparator import Comparator
 from drivers.sim.drive import Direction, Drive, MotionListener, PlatformState
 from drivers.sim.fifo import EventFifo, Trip
-from drivers.sim.geometry import MountAxis, Pointing, euler_from_matrix, euler_matrix, mount_euler, rx, rz
+from drivers.sim.geometry import (
+    MountAxis,
+    Pointing,
+    euler_from_matrix,
+    euler_matrix,
+    mirror_normal_azimuth_deg,
+    mount_euler,
+    rx,
+    rz,
+)
 from drivers.sim.sensors import KNOBS, AccelChannel, RateChannel, Trims
 
 OMEGA_E_RAD_S = 7.2921159e-5
@@ -95,7 +104,14 @@ class DeviceModel:
     Defects for studies, all neutral by default: ``axis_tilt_deg`` tilts the platform's rotation
     axis from Z toward the direction ``axis_tilt_azimuth_deg`` in the XY plane (the ДУС axis then
     sweeps a tilted plane); ``rev_speed_ratio`` scales the reverse speed; ``dus_drift_v_per_s``
-    ramps both ДУС zeros with time.
+    ramps both ДУС zeros with time. ``mirror_offset_deg`` is where the mirror on the platform truly
+    is, its normal's angle from the platform's X_П toward Y_П (a station states its nominal, 90°:
+    a test that sets another sees the station's figure wrong by the difference).
+
+    The dividing head turns the device about the spindle, its Z: `set_head_angle_deg` turns it
+    from the head's last angle to the new one (the head's reading starts at 0 wherever the mount
+    left the device). The rotation-axis tilt and the mirror are parts of the device, so they turn
+    with it.
     """
 
     latitude_deg: float = 55.75
@@ -114,6 +130,7 @@ class DeviceModel:
     axis_tilt_azimuth_deg: float = 0.0
     rev_speed_ratio: float = 1.0
     dus_drift_v_per_s: float = 0.0
+    mirror_offset_deg: float = 90.0
     sample_period_s: float = 0.01
     max_step_deg: float = 0.05
     noise_period_s: float = 0.01
@@ -125,6 +142,7 @@ class DeviceModel:
         self._rng = np.random.default_rng(self.seed)
         self._c = np.eye(3)
         self._euler = (0.0, 0.0, 0.0)
+        self._head_angle_deg = 0.0
         self.trims = Trims()
         self._sa1: Sa1Position = "a"
         self._t_s = 0.0
@@ -205,6 +223,21 @@ class DeviceModel:
         self._euler = euler_from_matrix(c)
 
     @_locked
+    def set_head_angle_deg(self, angle_deg: float) -> None:
+        """Turn the dividing head to ``angle_deg``: the device turns about its Z (the spindle) by the
+        difference from the head's last angle, counted as the platform angle is (from X toward Y,
+        so with the spindle vertical and Z down the device's azimuth grows by it)."""
+        if not math.isfinite(angle_deg):
+            raise ValueError(f"the dividing head's angle must be a finite number of degrees, not {angle_deg!r}")
+        self.set_attitude_matrix(self._c @ rz(math.radians(angle_deg - self._head_angle_deg)))
+        self._head_angle_deg = float(angle_deg)
+
+    @_locked
+    def head_angle_deg(self) -> float:
+        """The dividing head's angle last set."""
+        return self._head_angle_deg
+
+    @_locked
     def attitude_matrix(self) -> np.ndarray:
         return self._c.copy()
 
@@ -271,15 +304,27 @@ class DeviceModel:
         g = self.gravity_ms2
         return -g * float(u[0]), g * float(u[1])
 
+    def _platform_tilt(self) -> np.ndarray:
+        """``T``: the platform's frame at ε = 0 in device axes (its columns), Z tilted toward
+        ``axis_tilt_azimuth_deg`` by ``axis_tilt_deg``."""
+        hinge = math.radians(self.axis_tilt_azimuth_deg + 90.0)  # turning about it tilts Z toward the azimuth
+        tilt: np.ndarray = rz(hinge) @ rx(math.radians(self.axis_tilt_deg)) @ rz(-hinge)
+        return tilt
+
     def _platform_rate_vector(self) -> np.ndarray:
         """Earth rate seen in the (possibly tilted) platform plane, °/h: ``Tᵀ·ω_b``."""
         w = self._earth_rate_body_dph()
         if self.axis_tilt_deg == 0.0:
             return w
-        hinge = math.radians(self.axis_tilt_azimuth_deg + 90.0)  # turning about it tilts Z toward the azimuth
-        t = rz(hinge) @ rx(math.radians(self.axis_tilt_deg)) @ rz(-hinge)
-        tilted: np.ndarray = t.T @ w
+        tilted: np.ndarray = self._platform_tilt().T @ w
         return tilted
+
+    @_locked
+    def mirror_azimuth_deg(self) -> float:
+        """Truth: the azimuth the gyrocompass sights, that of the normal of the mirror on the platform
+        (`mirror_normal_azimuth_deg`: ``mirror_offset_deg`` in the platform, the platform at its angle ε
+        about its own, possibly tilted, axis, the device at its attitude)."""
+        return mirror_normal_azimuth_deg(self._c @ self._platform_tilt(), self.angle_deg(), self.mirror_offset_deg)
 
     # ------------------------------------------------------------------ knobs
     @_locked

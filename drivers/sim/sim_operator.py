@@ -6,8 +6,8 @@ than the simulator's. It answers by the question's ``key``:
 
 ====================================  ======================================================
 ``gyrocompass.azimuth``               the true azimuth of the normal of the mirror on the platform
-                                      (`drivers.sim.geometry.mirror_normal_azimuth_deg`: the
-                                      attitude, the platform angle ε and ``mirror_offset_deg``), with
+                                      (the simulator's ``MIRROR_AZIMUTH_DEG``: its attitude, the
+                                      platform angle ε and tilt, its mirror's offset), with
                                       an error drawn as the station states the gyrocompass's accuracy:
                                       normal with σ = ``accuracy_arcsec``, or rectangular with that
                                       half-width (``accuracy_distribution``); in [0, 360)
@@ -42,7 +42,6 @@ import numpy as np
 
 from drivers.operator import Lang, TranscriptEntry
 from drivers.sim.control import DEFAULT_UNIT, SimControl, seeded_rng
-from drivers.sim.geometry import mirror_normal_azimuth_deg
 from drivers.sim.sensors import KNOBS
 
 _T = TypeVar("_T")
@@ -88,7 +87,6 @@ class SimulatedOperator:
         unit: int = DEFAULT_UNIT,
         timeout_s: float = 1.0,
         seed: int | None = None,
-        mirror_offset_deg: float = 90.0,
         accuracy_arcsec: float = 10.0,
         accuracy_distribution: str = "rectangular",
         quadrant_accuracy_arcsec: float = 5.0,
@@ -101,7 +99,7 @@ class SimulatedOperator:
         self.control = (
             control if control is not None else SimControl(host, port, unit, timeout_s, instrument="simulated operator")
         )
-        self.mirror_offset_deg, self.accuracy_arcsec = mirror_offset_deg, accuracy_arcsec
+        self.accuracy_arcsec = accuracy_arcsec
         if accuracy_distribution not in _ACCURACY_DISTRIBUTIONS:
             raise ValueError(
                 f"the gyrocompass's accuracy is {' or '.join(_ACCURACY_DISTRIBUTIONS)}, not {accuracy_distribution!r}"
@@ -147,9 +145,7 @@ class SimulatedOperator:
         self, prompt: str, low_deg: float | None = None, high_deg: float | None = None, *, key: str | None = None
     ) -> float:
         if key == "gyrocompass.azimuth":
-            truth = self.control.truth()
-            normal_deg = mirror_normal_azimuth_deg(truth.attitude_deg, truth.platform_angle_deg, self.mirror_offset_deg)
-            value = _wrap_360(normal_deg + self._gyrocompass_error_deg())
+            value = _wrap_360(self.control.truth().mirror_azimuth_deg + self._gyrocompass_error_deg())
         elif key == "quadrant.angle":
             tilt = self.control.truth().z_tilt_deg
             deviation = tilt if tilt <= 45.0 else abs(90.0 - tilt) if tilt <= 135.0 else 180.0 - tilt

@@ -91,7 +91,7 @@ def test_part_of_a_group_is_refused(server: SimModbusServer, model: DeviceModel)
         with pytest.raises(DriverError, match="ILLEGAL_VALUE"):
             link.write_registers(6, [1], idempotent=True)  # the axis without the pointing
         with pytest.raises(DriverError, match="ILLEGAL_ADDRESS"):
-            link.write_registers(26, [0, 0, 0, 0], idempotent=True)  # past the last knob
+            link.write_registers(28, [0, 0, 0, 0], idempotent=True)  # past the head's angle, the last group
     finally:
         link.close()
     assert model.attitude_euler_deg() == (0.0, 0.0, 0.0)
@@ -305,7 +305,40 @@ def test_dividing_head_asks_then_mounts(server: SimModbusServer, model: DeviceMo
     head.set_spindle("vertical")
     assert model.attitude_euler_deg() == pytest.approx((80.0, 0.0, 0.0), abs=F32)
     assert head.set_angle(45.0) == 45.0
-    assert model.attitude_euler_deg() == pytest.approx((80.0, 0.0, 0.0), abs=F32)  # the angle passes through
+    assert model.attitude_euler_deg() == pytest.approx((125.0, 0.0, 0.0), abs=F32)  # turned about the spindle
+    assert operator.transcript[-1].key == "dividing_head.angle"
+
+
+def test_the_dividing_head_turns_the_device_with_its_tilted_axis_and_mirror(
+    server: SimModbusServer, model: DeviceModel
+) -> None:
+    """Each setting turns the device by the difference from the last; what is fixed in the device (the
+    platform's tilted axis, the mirror on the platform) turns with it, so the sighted normal turns by
+    the same angle; a resumed run's head comes back at its angle and the device at its attitude."""
+    model.axis_tilt_deg, model.axis_tilt_azimuth_deg, model.mirror_offset_deg = 0.3, 40.0, 90.5
+    model.set_attitude_euler(10.0, 0.0, 0.0)
+    model.set_angle_deg(25.0)
+    head = SimDividingHead("dividing_head", ScriptedOperator(yes), port=server.port)
+    sighted = []
+    for angle in (0.0, 90.0, 180.0, 270.0):
+        head.set_angle(angle)
+        truth = head.control.truth()
+        assert truth.head_angle_deg == pytest.approx(angle)
+        assert model.x_axis_azimuth_deg() == pytest.approx((10.0 + angle) % 360.0, abs=F32)
+        sighted.append(truth.mirror_azimuth_deg)
+    # the normal at δ_m = 90.5° from the platform's X_П, ε = 25° in the device: Ψ + 115.5° up to the tilt's O(α²)
+    for angle, azimuth in zip((0.0, 90.0, 180.0, 270.0), sighted):
+        assert (azimuth - (10.0 + angle + 115.5) + 180.0) % 360.0 - 180.0 == pytest.approx(
+            0.0, abs=math.radians(0.3) ** 2 * 57.3 + F32
+        )
+    state = head.established()
+    assert state["head_angle_deg"] == pytest.approx(270.0)
+    model.set_head_angle_deg(0.0)
+    model.set_attitude_euler(200.0, 0.0, 0.0)
+    head.reestablish(state)
+    assert model.head_angle_deg() == pytest.approx(270.0)
+    assert model.x_axis_azimuth_deg() == pytest.approx(280.0, abs=F32)
+    head.close()
 
 
 def test_dividing_head_mount_not_confirmed_leaves_the_device(server: SimModbusServer, model: DeviceModel) -> None:

@@ -95,7 +95,8 @@ def test_the_reference_formula_against_the_simulators_mirror(
     geometry); app.maths.reference turns the reading back into the device's azimuth."""
     model.set_attitude_euler(*attitude_deg)
     model.set_angle_deg(platform_deg)
-    operator = SimulatedOperator(port=server.port, seed=5, accuracy_arcsec=0.0, mirror_offset_deg=offset_deg)
+    model.mirror_offset_deg = offset_deg
+    operator = SimulatedOperator(port=server.port, seed=5, accuracy_arcsec=0.0)
     reading = operator.ask_angle("azimuth", 0.0, 360.0, key="gyrocompass.azimuth")
     operator.close()
     psi_ref = reference_azimuth_deg(reading, model.angle_deg(), offset_deg)
