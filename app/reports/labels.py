@@ -12,7 +12,7 @@ from collections.abc import Mapping
 
 from markupsafe import Markup
 
-from app.reports import decision_labels, metrology_labels
+from app.reports import azimuth_labels, decision_labels, metrology_labels
 from drivers import texts
 from drivers.texts import LANGS
 
@@ -504,7 +504,7 @@ _TERMS: dict[str, dict[str, dict[str, str]]] = {
 }
 
 
-for _module in (metrology_labels, decision_labels):
+for _module in (metrology_labels, decision_labels, azimuth_labels):
     for _lang in LANGS:
         _LABELS[_lang].update(_module.LABELS[_lang])
     for _kind, _table in _module.TERMS.items():

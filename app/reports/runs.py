@@ -56,11 +56,12 @@ class StageRun:
         row = self.measured.get(path, {}).get(name)
         return None if row is None or row.get("text") is None else str(row["text"])
 
-    def loop_scopes(self, loop_id: str) -> list[str]:
-        """The iterations of a top-level loop, in order: ``positions[1]``, ``positions[2]``, …"""
-        prefix = f"{loop_id}["
+    def loop_scopes(self, loop_id: str, within: str = "") -> list[str]:
+        """The iterations of a loop, in order: of a top-level one ``positions[1]``, ``positions[2]``, …;
+        of one inside the iteration ``within`` (``azimuths[2]``) ``azimuths[2].conditions[1]``, …"""
+        prefix = f"{within}.{loop_id}[" if within else f"{loop_id}["
         return sorted(
-            (scope for scope in self.bindings if scope.startswith(prefix) and "." not in scope),
+            (scope for scope in self.bindings if scope.startswith(prefix) and "." not in scope[len(prefix) :]),
             key=lambda scope: int(scope[len(prefix) : -1]),
         )
 

@@ -222,6 +222,7 @@ parameters:
   speeds_dps: {value: [6.0]}
   delays_s: {value: [0.0, 0.5]}
   noise_levels_v: {value: [0.002]}
+  azimuths_deg: {value: [0]}
   psi_values: {value: [0, 180]}
   theta_values: {value: [15]}
   phi_values: {value: [-15]}
@@ -232,7 +233,7 @@ steps:
   - id: stage2
     kind: procedure
     file: stage2_eps_n.yaml
-    parameters: {turns: $turns, repeats: $repeats, speeds_dps: $speeds_dps, delays_s: $delays_s, noise_levels_v: $noise_levels_v}
+    parameters: {turns: $turns, repeats: $repeats, speeds_dps: $speeds_dps, delays_s: $delays_s, noise_levels_v: $noise_levels_v, azimuths_deg: $azimuths_deg}
   - id: stage3
     kind: procedure
     file: stage3_kpa5.yaml
@@ -259,7 +260,7 @@ def test_a_campaign_resumes_in_stage2_with_the_trims_and_the_mount_of_stage1(tmp
     procedure = load(campaign_files(tmp_path))
     with Store(tmp_path / "npo.sqlite") as store:
         with SimulatedBench(seed=SEED) as simulator:
-            session = session_on(simulator, store, tmp_path, stop_at("conditions[2].series", during=True))
+            session = session_on(simulator, store, tmp_path, stop_at("azimuths[1].conditions[2].series", during=True))
             campaign = session.start(procedure, "SN-23", "Simulated")
             with pytest.raises(Stopped):
                 session.run(procedure, campaign)
@@ -287,7 +288,11 @@ def test_a_campaign_resumes_in_stage2_with_the_trims_and_the_mount_of_stage1(tmp
             stage2_state: dict[str, object] = {}
 
             def at_series(event: RunEvent) -> None:
-                if isinstance(event, StepStarted) and event.path == "conditions[2].series" and not stage2_state:
+                if (
+                    isinstance(event, StepStarted)
+                    and event.path == "azimuths[1].conditions[2].series"
+                    and not stage2_state
+                ):
                     stage2_state["knobs"] = {name: fresh.model.knob(name) for name in knobs_then}
                     stage2_state["attitude"] = fresh.model.attitude_euler_deg()
                     stage2_state["sa1"] = fresh.model.sa1()
@@ -304,4 +309,4 @@ def test_a_campaign_resumes_in_stage2_with_the_trims_and_the_mount_of_stage1(tmp
         stage3 = store.child_runs(campaign)[2]
         assert {run: store.show_run(run)["procedure_sha256"] for run in (stage1, stage2)} == sha
         assert store.run_row(stage3)["procedure_text"] == procedure_path("stage3_kpa5").read_text(encoding="utf-8")
-        assert store.show_run(stage2)["restarts"][0]["group_path"] == "conditions[2]"
+        assert store.show_run(stage2)["restarts"][0]["group_path"] == "azimuths[1].conditions[2]"

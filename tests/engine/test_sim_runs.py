@@ -124,13 +124,17 @@ def test_stage2_series_under_conditions_with_the_platform_left_turned(tmp_path: 
             procedure,
             "SN-5",
             "Simulated",
-            {"speeds_dps": [6.0], "delays_s": [0.0, 1.0], "noise_levels_v": [0.002], "repeats": 1},
+            {"speeds_dps": [6.0], "delays_s": [0.0, 1.0], "noise_levels_v": [0.002], "repeats": 1, "azimuths_deg": [0]},
         )
         result = session.run(procedure, run_id)
         conditions = simulator.control().conditions()
         session.bench.close()
     assert result.status == "passed", result.counts
-    sighting = {m["name"]: m["value"] for m in store.show_run(run_id)["measurements"] if m["step_path"] == "reference"}
+    sighting = {
+        m["name"]: m["value"]
+        for m in store.show_run(run_id)["measurements"]
+        if m["step_path"] == "azimuths[1].reference"
+    }
     assert sighting["reference.platform_deg"] == pytest.approx(137.0, abs=1e-3)
     assert sighting["reference.mirror_offset_deg"] == 90.0
     # the gyrocompass's ±10″ and the float32 registers

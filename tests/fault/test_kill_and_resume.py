@@ -50,6 +50,7 @@ parameters:
   speeds_dps: {value: [6.0]}
   delays_s: {value: [0.0, 0.5]}
   noise_levels_v: {value: [0.002]}
+  azimuths_deg: {value: [0]}
   psi_values: {value: [0, 180]}
   theta_values: {value: [15]}
   phi_values: {value: [-15]}
@@ -60,7 +61,7 @@ steps:
   - id: stage2
     kind: procedure
     file: STAGE2
-    parameters: {turns: $turns, repeats: $repeats, speeds_dps: $speeds_dps, delays_s: $delays_s, noise_levels_v: $noise_levels_v}
+    parameters: {turns: $turns, repeats: $repeats, speeds_dps: $speeds_dps, delays_s: $delays_s, noise_levels_v: $noise_levels_v, azimuths_deg: $azimuths_deg}
   - id: stage3
     kind: procedure
     file: STAGE3

@@ -109,7 +109,7 @@ def test_the_protocol_prints_the_budget_of_the_stored_values(sim_campaign: Campa
             r["name"]: r["value"] if r["value"] is not None else r["text"]
             for r in store.conn.execute(
                 "SELECT m.name, m.value, m.text FROM measurements m JOIN steps s ON s.id = m.step_id "
-                "WHERE s.run_id = ? AND s.path = 'conditions[1].series'",
+                "WHERE s.run_id = ? AND s.path = 'azimuths[1].conditions[1].series'",
                 (run,),
             )
         }

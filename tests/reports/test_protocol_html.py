@@ -152,16 +152,18 @@ def test_stage1_and_stage2_numbers_equal_the_stored_ones(ru: str, store: Store, 
     assert f" {int(tries.fetchone()[0])} соответствует" in ru
     error = store.conn.execute(
         "SELECT m.value FROM measurements m JOIN steps s ON s.id = m.step_id WHERE "
-        "s.run_id = ? AND s.path = 'conditions[4].error'",
+        "s.run_id = ? AND s.path = 'azimuths[2].conditions[2].error'",
         (rendered.ids["stage2"],),
     ).fetchone()
     assert f" {number(error[0], 4, 'ru')} ± " in ru
-    reference = store.conn.execute(
+    references = store.conn.execute(
         "SELECT m.value FROM measurements m JOIN steps s ON s.id = m.step_id WHERE "
-        "s.run_id = ? AND m.name = 'reference'",
+        "s.run_id = ? AND m.name = 'reference' ORDER BY s.path",
         (rendered.ids["stage2"],),
-    ).fetchone()
-    assert f"1Г17: {number(reference[0], 4, 'ru')}°" in ru
+    ).fetchall()
+    assert len(references) == 4, "a sighting at each of the dividing head's four settings"
+    for reference in references:
+        assert f'<td class="n"><b>{number(reference[0], 4, "ru")}</b></td>' in ru
 
 
 def test_uncertainty_budgets_listed(ru: str, en: str) -> None:
@@ -189,13 +191,13 @@ def test_stage2_states_its_sampling_and_shows_both_estimates(
     assert "εN by both estimators" in en and "εN двумя методами" in ru
     reported = store.conn.execute(
         "SELECT m.text FROM measurements m JOIN steps s ON s.id = m.step_id WHERE "
-        "s.run_id = ? AND s.path = 'conditions[1].series' AND m.name = 'eps_n.estimator'",
+        "s.run_id = ? AND s.path = 'azimuths[1].conditions[1].series' AND m.name = 'eps_n.estimator'",
         (rendered.ids["stage2"],),
     ).fetchone()
     assert reported[0] in ("harmonic", "comparator")
     difference = store.conn.execute(
         "SELECT m.value FROM measurements m JOIN steps s ON s.id = m.step_id WHERE "
-        "s.run_id = ? AND s.path = 'conditions[1].series' AND m.name = 'eps_n.difference_deg'",
+        "s.run_id = ? AND s.path = 'azimuths[1].conditions[1].series' AND m.name = 'eps_n.difference_deg'",
         (rendered.ids["stage2"],),
     ).fetchone()
     assert f"{number(difference[0], 4, 'en')} ± " in en

@@ -32,10 +32,10 @@ OPERATOR = "Иванов И. И."
 SEED = 17
 OVERDUE = "2020-10-31"
 """The quadrant's calibration due date in the station file: long past."""
-RETRIED = "conditions[2].series"
+RETRIED = "azimuths[1].conditions[2].series"
 SKIPPED = "positions[3].u_y"
 SKIP_REASON = "вольтметр Y перегружен, отсчёт не взят"
-NOTED = "conditions[3].series"
+NOTED = "azimuths[2].conditions[1].series"
 
 CAMPAIGN = """\
 schema: npo-procedure/1

@@ -10,6 +10,10 @@ description:
 instruments: []
 parameters:
   turns: {value: 2, unit: turn, title: {ru: "Оборотов в каждую сторону", en: "Turns each way"}}
+  azimuths_deg:
+    value: [0, 90, 180, 270]
+    unit: deg
+    title: {ru: "Установки делительной головки на этапе 2", en: "Settings of the dividing head in stage 2"}
 steps:
   - id: stage1
     kind: procedure
@@ -17,7 +21,7 @@ steps:
   - id: stage2
     kind: procedure
     file: stage2_eps_n.yaml
-    parameters: {turns: $turns}
+    parameters: {turns: $turns, azimuths_deg: $azimuths_deg}
   - id: stage3
     kind: procedure
     file: stage3_kpa5.yaml

@@ -12,16 +12,29 @@ description:
     неопределённостью, другая рядом как контроль), по нему азимут Ψ = 360° − εN, который
     сравнивается с азимутом по гирокомпасу. Опыты повторяются при разных скоростях, вносимых
     фазовых сдвигах (запаздывании) и уровнях шума ДУС; гармоническому МНК для той же точности нужно
-    во много раз меньше оборотов.
+    во много раз меньше оборотов. Всё это повторяется при нескольких установках делительной головки
+    (по умолчанию четырёх, через 90°), при каждой со своим визированием зеркала гирокомпасом, чтобы
+    отделить постоянную часть погрешности (методическая погрешность, смещение зеркала) от части,
+    поворачивающейся с азимутом (наклон оси вращения платформы).
   en: >-
     OZ vertical. The platform turns at a small constant speed n turns one way and n back; εN follows
     from the comparator readings and from the harmonic fit of the rate sensor (ДУС) signal, which the voltmeter
     reads at the platform's trigger pulses (the estimate with the smaller uncertainty is reported,
     the other beside it as a check), the azimuth Ψ = 360° − εN from it, compared with the gyrocompass
     azimuth. The series are repeated for several speeds, introduced phase shifts (delays) and noise
-    levels of the rate sensor (ДУС); the harmonic fit reaches a given accuracy in far fewer turns.
+    levels of the rate sensor (ДУС); the harmonic fit reaches a given accuracy in far fewer turns. All
+    of it is repeated at several settings of the dividing head (four, 90° apart, by default), each
+    with its own sighting of the mirror by the gyrocompass, to separate the part of the error that
+    stays (the method's error, the mirror offset) from the part that turns with the azimuth (a tilt
+    of the platform's rotation axis).
 instruments: [voltmeter_y, sa1, platform, dividing_head, quadrant, gyrocompass, dus_conditions]
 parameters:
+  azimuths_deg:
+    value: [0, 90, 180, 270]
+    unit: deg
+    title:
+      ru: "Установки делительной головки (повороты прибора по азимуту)"
+      en: "Settings of the dividing head (turns of the device in azimuth)"
   speeds_dps: {value: [3.0, 6.0], unit: deg/s, title: {ru: "Скорости платформы", en: "Platform speeds"}}
   delays_s: {value: [0.0, 0.5], unit: s, title: {ru: "Вносимое запаздывание ДУС", en: "Introduced rate sensor (ДУС) delay"}}
   noise_levels_v: {value: [0.002, 0.01], unit: V, title: {ru: "Уровень шума ДУС", en: "Rate sensor (ДУС) noise level"}}
@@ -61,63 +74,75 @@ steps:
     standard_uncertainty: $accuracy.quadrant_u_deg
     unit: deg
     on_fail: abort
-  - id: sighting_platform
-    kind: set
-    instrument: platform
-    action: stop
-    name: sighting_platform
-  - id: reference
-    kind: entry
-    instrument: gyrocompass
-    action: azimuth
-    args: {platform_deg: $sighting_platform}
-    name: reference
   - id: sa1_omega
     kind: set
     instrument: sa1
     action: position
     value: omega
-  - id: conditions
+  - id: azimuths
     kind: loop
-    title: {ru: "Условия опыта", en: "Test conditions"}
+    title: {ru: "Азимуты делительной головки", en: "Azimuths of the dividing head"}
     matrix:
-      speed_dps: $speeds_dps
-      delay_s: $delays_s
-      noise_v: $noise_levels_v
-      turns_each_way: $turns
-    repeats: $repeats
+      head_deg: $azimuths_deg
     steps:
-      - id: dus
+      - id: head
         kind: set
-        instrument: dus_conditions
-        action: apply
-        args: {delay_s: $delay_s, noise_v: $noise_v}
-        name: dus
-      - id: series
-        kind: series
-        turns: $turns_each_way
-        speed_dps: $speed_dps
-        sample: voltmeter_y
-        sampling: triggered
-        name: eps_n
-      - id: azimuth
-        kind: compute
-        function: level_azimuth
-        inputs: {eps_n_deg: $eps_n}
-        name: azimuth
-      - id: error
-        kind: compute
-        function: angle_error
-        inputs: {computed_deg: $azimuth.psi_deg, reference_deg: $reference}
-        name: error
-      - id: check_azimuth
-        kind: check
-        title: {ru: "Погрешность азимута", en: "Azimuth error"}
-        value: $error.error_deg
-        nominal: 0
-        tolerance: $azimuth_tolerance_deg
-        source: provisional
-        unit: deg
+        instrument: dividing_head
+        action: angle
+        value: $head_deg
+        name: head
+      - id: sighting_platform
+        kind: set
+        instrument: platform
+        action: stop
+        name: sighting_platform
+      - id: reference
+        kind: entry
+        instrument: gyrocompass
+        action: azimuth
+        args: {platform_deg: $sighting_platform}
+        name: reference
+      - id: conditions
+        kind: loop
+        title: {ru: "Условия опыта", en: "Test conditions"}
+        matrix:
+          speed_dps: $speeds_dps
+          delay_s: $delays_s
+          noise_v: $noise_levels_v
+          turns_each_way: $turns
+        repeats: $repeats
+        steps:
+          - id: dus
+            kind: set
+            instrument: dus_conditions
+            action: apply
+            args: {delay_s: $delay_s, noise_v: $noise_v}
+            name: dus
+          - id: series
+            kind: series
+            turns: $turns_each_way
+            speed_dps: $speed_dps
+            sample: voltmeter_y
+            sampling: triggered
+            name: eps_n
+          - id: azimuth
+            kind: compute
+            function: level_azimuth
+            inputs: {eps_n_deg: $eps_n}
+            name: azimuth
+          - id: error
+            kind: compute
+            function: angle_error
+            inputs: {computed_deg: $azimuth.psi_deg, reference_deg: $reference}
+            name: error
+          - id: check_azimuth
+            kind: check
+            title: {ru: "Погрешность азимута", en: "Azimuth error"}
+            value: $error.error_deg
+            nominal: 0
+            tolerance: $azimuth_tolerance_deg
+            source: provisional
+            unit: deg
   - id: dus_reset
     kind: set
     instrument: dus_conditions

@@ -1,10 +1,14 @@
 """Stage 2 (εN series): per series the conditions, εN, the dispersion of its per-pair values, Ψ, the
 reference azimuth and the error with U (k = t_p(ν_eff)); per condition the mean, the standard deviation over
-the repeats and the worst error.
+the repeats and the worst error; per azimuth of the dividing head its sighting and the mean error of its
+series, and over the azimuths the part of the error that stays and the part that turns with the azimuth
+(`app.maths.azimuth_separation`).
 
-The conditions are the loop variables of ``conditions[k]`` (speed, delay, noise, repeat), re-derived
-from the stored procedure and parameters; the delay and noise as applied are the stored
-``dus.delay_s``/``dus.noise_v``. Names as in app/procedures/library/stage2_eps_n.yaml (`Stage2Section.reads`):
+The series run inside ``azimuths[j].conditions[k]``: the dividing head's setting ``head_deg`` is the
+variable of ``azimuths[j]``, which sights its own reference; the conditions are the loop variables of
+``conditions[k]`` (speed, delay, noise, repeat), re-derived from the stored procedure and parameters; the
+delay and noise as applied are the stored ``dus.delay_s``/``dus.noise_v``. Names as in
+app/procedures/library/stage2_eps_n.yaml (`Stage2Section.reads`): ``head`` (the head's angle as set),
 ``reference`` (the X axis azimuth from the gyrocompass, + ``.reading_deg``), ``eps_n`` (+ ``.std_deg``,
 ``.u_deg``, ``.pairs``, ``.pair_<i>_deg``; the two estimates, ``.estimator``, ``.comparator_deg``,
 ``.harmonic_deg`` with their u, ``.difference_deg`` and ``.difference_u_deg``; ``.sampling`` and
@@ -20,13 +24,14 @@ from __future__ import annotations
 
 import math
 import statistics
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import ClassVar
 
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
 from app.figures import WIDTH_IN, style, to_svg
+from app.maths.azimuth_separation import AxisTilt, AzimuthSeparation, separate
 from app.maths.uncertainty import Budget
 from app.procedures.decision import combined
 from app.procedures.model import Procedure
@@ -37,12 +42,14 @@ from app.reports.runs import StageRun
 from app.reports.sections.section import Reads, Section
 from app.storage.store import Store
 
-REFERENCE = Reads("reference", "entry", "reference", ("reading_deg", "platform_deg", "mirror_offset_deg"))
 VERTICALITY = Reads("verticality", "entry", "verticality")
-CONDITIONS = Reads("conditions", "loop", fields=("speed_dps", "delay_s", "noise_v"))
-DUS = Reads("conditions.dus", "set", "dus", ("delay_s", "noise_v"))
+AZIMUTHS = Reads("azimuths", "loop", fields=("head_deg",))
+HEAD = Reads("azimuths.head", "set", "head")
+REFERENCE = Reads("azimuths.reference", "entry", "reference", ("reading_deg", "platform_deg", "mirror_offset_deg"))
+CONDITIONS = Reads("azimuths.conditions", "loop", fields=("speed_dps", "delay_s", "noise_v"))
+DUS = Reads("azimuths.conditions.dus", "set", "dus", ("delay_s", "noise_v"))
 SERIES = Reads(
-    "conditions.series",
+    "azimuths.conditions.series",
     "series",
     "eps_n",
     (
@@ -62,9 +69,9 @@ SERIES = Reads(
         "sample_step_deg",
     ),
 )
-AZIMUTH = Reads("conditions.azimuth", "compute", "azimuth", ("psi_deg",))
-ERROR = Reads("conditions.error", "compute", "error", ("error_deg",))
-CHECK = Reads("conditions.check_azimuth", "check", "error.error_deg")
+AZIMUTH = Reads("azimuths.conditions.azimuth", "compute", "azimuth", ("psi_deg",))
+ERROR = Reads("azimuths.conditions.error", "compute", "error", ("error_deg",))
+CHECK = Reads("azimuths.conditions.check_azimuth", "check", "error.error_deg")
 
 
 @dataclass(frozen=True)
@@ -92,6 +99,8 @@ class Series:
     """The loop's variables but the repeat: the series of one condition share it."""
     turns: float | None = None
     estimates: Estimates | None = None
+    azimuth: int = 1
+    """The number of the dividing head's setting it ran at."""
 
 
 @dataclass(frozen=True)
@@ -134,14 +143,40 @@ class Condition:
 
 
 @dataclass(frozen=True)
-class Stage2:
-    run: StageRun
+class Azimuth:
+    """One setting of the dividing head: its sighting, and the mean error of the series run there."""
+
+    index: int
+    head_deg: float | None
+    """The head's angle as set (the operator's confirmation or reading)."""
     reference_deg: float | None
     mirror_reading_deg: float | None
     sighting_platform_deg: float | None
     """The platform angle ε at the sighting."""
     mirror_offset_deg: float | None
+    n: int
+    mean_error_deg: float | None
+    std_error_deg: float | None
+    budget: Budget | None
+    """Of the mean error: its series' εN, the one sighting, the series' dispersion."""
+    turning_deg: float | None = None
+    """The fitted part that turns, at this azimuth."""
+    residual_deg: float | None = None
+
+    @property
+    def expanded_u_deg(self) -> float | None:
+        return self.budget.expanded_u if self.budget is not None else None
+
+
+@dataclass(frozen=True)
+class Stage2:
+    run: StageRun
     verticality_deg: float | None
+    azimuths: list[Azimuth]
+    separation: AzimuthSeparation | None
+    """Over the azimuths' mean errors; None when no azimuth has one with its budget."""
+    axis_tilt: AxisTilt | None
+    """The rotation-axis tilt the part that turns implies at the run's latitude."""
     series: list[Series]
     conditions: list[Condition]
     verdict: str
@@ -168,7 +203,9 @@ def _per_pair(run: StageRun, path: str) -> list[float]:
     return [value for _, value in sorted(numbered)]
 
 
-def _series(run: StageRun, index: int, scope: str, reference: float | None, inputs: StationInputs) -> Series:
+def _series(
+    run: StageRun, index: int, scope: str, reference: float | None, inputs: StationInputs, azimuth: int
+) -> Series:
     bindings = run.bindings[scope]
     path = SERIES.at(scope)
     pairs = run.value(path, SERIES.value("pairs"))
@@ -202,6 +239,7 @@ def _series(run: StageRun, index: int, scope: str, reference: float | None, inpu
         condition=tuple(sorted((k, v) for k, v in bindings.items() if k != "repeat")),
         turns=bindings.get("turns_each_way"),
         estimates=estimates,
+        azimuth=azimuth,
     )
 
 
@@ -225,19 +263,21 @@ def _estimates(run: StageRun, path: str) -> Estimates | None:
     )
 
 
+def _mean_budget(done: list[Series], inputs: StationInputs) -> Budget | None:
+    """The budget of the mean error of series that all have their εN u."""
+    if not done or not all(s.eps_u_deg is not None for s in done):
+        return None
+    errors = [s.error_deg for s in done if s.error_deg is not None]
+    pairs = min(s.pairs or 0 for s in done)
+    harmonic = [s.estimates.readings for s in done if s.estimates is not None and s.estimates.reported == "harmonic"]
+    readings = min(r for r in harmonic if r is not None) if len(harmonic) == len(done) and all(harmonic) else None
+    return stage2_mean_budget(inputs, [s.eps_u_deg for s in done if s.eps_u_deg is not None], pairs, errors, readings)
+
+
 def _condition(members: list[Series], inputs: StationInputs) -> Condition:
     done = [s for s in members if s.error_deg is not None]
     errors = [s.error_deg for s in done if s.error_deg is not None]
-    budget = None
-    if done and all(s.eps_u_deg is not None for s in done):
-        pairs = min(s.pairs or 0 for s in done)
-        harmonic = [
-            s.estimates.readings for s in done if s.estimates is not None and s.estimates.reported == "harmonic"
-        ]
-        readings = min(r for r in harmonic if r is not None) if len(harmonic) == len(done) and all(harmonic) else None
-        budget = stage2_mean_budget(
-            inputs, [s.eps_u_deg for s in done if s.eps_u_deg is not None], pairs, errors, readings
-        )
+    budget = _mean_budget(done, inputs)
     first = members[0]
     return Condition(
         first.speed_dps,
@@ -252,13 +292,68 @@ def _condition(members: list[Series], inputs: StationInputs) -> Condition:
     )
 
 
+def _azimuth(run: StageRun, index: int, scope: str, members: list[Series], inputs: StationInputs) -> Azimuth:
+    done = [s for s in members if s.error_deg is not None]
+    errors = [s.error_deg for s in done if s.error_deg is not None]
+    reference = REFERENCE.at(scope)
+    return Azimuth(
+        index,
+        run.value(HEAD.at(scope), HEAD.value()),
+        run.value(reference, REFERENCE.value()),
+        run.value(reference, REFERENCE.value("reading_deg")),
+        run.value(reference, REFERENCE.value("platform_deg")),
+        run.value(reference, REFERENCE.value("mirror_offset_deg")),
+        len(errors),
+        math.fsum(errors) / len(errors) if errors else None,
+        statistics.stdev(errors) if len(errors) >= 2 else None,
+        _mean_budget(done, inputs),
+    )
+
+
+def _separated(azimuths: list[Azimuth]) -> tuple[list[Azimuth], AzimuthSeparation | None]:
+    """The fit over the azimuths whose mean error, reference and budget are known, each at its device
+    azimuth Ψ_ref; the azimuths again with the turning part and the residual at each."""
+    known = [
+        a
+        for a in azimuths
+        if a.mean_error_deg is not None and a.reference_deg is not None and a.budget and a.budget.combined_u > 0
+    ]
+    if not known:
+        return azimuths, None
+    separation = separate(
+        [a.reference_deg for a in known if a.reference_deg is not None],
+        [a.mean_error_deg for a in known if a.mean_error_deg is not None],
+        [a.budget.combined_u for a in known if a.budget is not None],
+        [max(a.budget.dof_eff, 1.0) for a in known if a.budget is not None],
+    )
+    if not separation.separated:
+        return azimuths, separation
+    residuals = dict(zip((a.index for a in known), separation.residuals_deg, strict=True))
+    return [
+        replace(
+            a,
+            turning_deg=separation.turning_deg(a.reference_deg)
+            if a.index in residuals and a.reference_deg is not None
+            else None,
+            residual_deg=residuals.get(a.index),
+        )
+        for a in azimuths
+    ], separation
+
+
 def stage2(run: StageRun) -> Stage2:
     inputs = StationInputs.of(run.station)
-    reference = run.value(REFERENCE.at(), REFERENCE.value())
-    series = [
-        _series(run, index, scope, reference, inputs)
-        for index, scope in enumerate(run.loop_scopes(CONDITIONS.path), start=1)
-    ]
+    series: list[Series] = []
+    members: dict[int, list[Series]] = {}
+    scopes = run.loop_scopes(AZIMUTHS.path)
+    for number, azimuth_scope in enumerate(scopes, start=1):
+        reference = run.value(REFERENCE.at(azimuth_scope), REFERENCE.value())
+        for scope in run.loop_scopes(CONDITIONS.path.rsplit(".", 1)[-1], within=azimuth_scope):
+            series.append(_series(run, len(series) + 1, scope, reference, inputs, number))
+            members.setdefault(number, []).append(series[-1])
+    azimuths, separation = _separated(
+        [_azimuth(run, number, scope, members.get(number, []), inputs) for number, scope in enumerate(scopes, start=1)]
+    )
     grouped: dict[tuple[object, ...], list[Series]] = {}
     for s in series:
         grouped.setdefault(s.condition, []).append(s)
@@ -269,13 +364,13 @@ def stage2(run: StageRun) -> Stage2:
         for s in series
         if s.estimates is not None and s.estimates.sampling is not None
     }
+    latitude = run.info.get("latitude_deg")
     return Stage2(
         run,
-        reference,
-        run.value(REFERENCE.at(), REFERENCE.value("reading_deg")),
-        run.value(REFERENCE.at(), REFERENCE.value("platform_deg")),
-        run.value(REFERENCE.at(), REFERENCE.value("mirror_offset_deg")),
         run.value(VERTICALITY.at(), VERTICALITY.value()),
+        azimuths,
+        separation,
+        separation.axis_tilt(float(latitude)) if separation is not None and latitude is not None else None,
         series,
         conditions,
         verdict,
@@ -343,7 +438,7 @@ class Stage2Section(Section):
     title = "stage 2 section"
 
     def reads(self, procedure: Procedure) -> list[Reads]:
-        return [REFERENCE, VERTICALITY, CONDITIONS, DUS, SERIES, AZIMUTH, ERROR, CHECK]
+        return [VERTICALITY, AZIMUTHS, HEAD, REFERENCE, CONDITIONS, DUS, SERIES, AZIMUTH, ERROR, CHECK]
 
     def build(self, store: Store, run: StageRun) -> Stage2:
         return stage2(run)
