@@ -3,6 +3,9 @@ English, merged into `app.reports.labels` (which checks that both languages have
 
 from __future__ import annotations
 
+MARKUP = frozenset({"axis_tilt_line", "separation_note"})
+"""Those of its labels that carry a subscript."""
+
 LABELS: dict[str, dict[str, str]] = {
     "ru": {
         "azimuths": "По установкам делительной головки",
@@ -23,18 +26,18 @@ LABELS: dict[str, dict[str, str]] = {
             "наибольшая при Ψ = {peak}°"
         ),
         "axis_tilt_line": (
-            "Ей соответствует наклон оси вращения платформы в приборе a_X = {x}° (к оси X), a_Y = {y}° "
+            "Ей соответствует наклон оси вращения платформы в приборе a<sub>X</sub> = {x}° (к оси X), a<sub>Y</sub> = {y}° "
             "(к оси Y): {magnitude}° в направлении {direction}° от X к Y"
         ),
         "separation_missing": "Различных установок меньше трёх: поворачивающаяся часть не определяется, дано только среднее",
         "separation_note": (
             "Погрешность каждой установки приближена первой гармоникой e(Ψ) = c + a·cos Ψ + b·sin Ψ по опорному азимуту Ψ "
             "прибора при этой установке (МНК с весами 1/u²). Постоянная часть c — методическая погрешность, общая для "
-            "всех азимутов, и смещения, которые не поворачиваются с прибором: ошибка принятого смещения зеркала δ_m "
+            "всех азимутов, и смещения, которые не поворачиваются с прибором: ошибка принятого смещения зеркала δ<sub>m</sub> "
             "(входит в c с обратным знаком), остаточный наклон шпинделя от вертикали, смещение оси ДУС от нуля отсчёта "
             "угла платформы, систематическая погрешность гирокомпаса; повороты головки их между собой не разделяют. "
-            "Часть a·cos Ψ + b·sin Ψ даёт наклон оси вращения платформы в приборе: a = −tg φ0·a_Y, b = −tg φ0·a_X. "
-            "± — расширенная неопределённость U (k = t_p(ν_эфф)); амплитуда, не превышающая неопределённостей a и b, "
+            "Часть a·cos Ψ + b·sin Ψ даёт наклон оси вращения платформы в приборе: a = −tg φ0·a<sub>Y</sub>, b = −tg φ0·a<sub>X</sub>. "
+            "± — расширенная неопределённость U (k = t<sub>p</sub>(ν<sub>эфф</sub>)); амплитуда, не превышающая неопределённостей a и b, "
             "наклона не доказывает"
         ),
     },
@@ -57,7 +60,7 @@ LABELS: dict[str, dict[str, str]] = {
             "largest at Ψ = {peak}°"
         ),
         "axis_tilt_line": (
-            "It implies a tilt of the platform's rotation axis in the device a_X = {x}° (toward X), a_Y = {y}° "
+            "It implies a tilt of the platform's rotation axis in the device a<sub>X</sub> = {x}° (toward X), a<sub>Y</sub> = {y}° "
             "(toward Y): {magnitude}° toward {direction}° from X to Y"
         ),
         "separation_missing": (
@@ -67,11 +70,11 @@ LABELS: dict[str, dict[str, str]] = {
             "The error at each setting is fitted with its first harmonic e(Ψ) = c + a·cos Ψ + b·sin Ψ in the device's "
             "reference azimuth Ψ at that setting (least squares, weights 1/u²). The part that stays, c, is the "
             "method's error common to every azimuth and the biases that do not turn with the device: an error of "
-            "the stated mirror offset δ_m (it enters c with the opposite sign), the spindle's residual tilt from the "
+            "the stated mirror offset δ<sub>m</sub> (it enters c with the opposite sign), the spindle's residual tilt from the "
             "vertical, an offset of the rate sensor (ДУС) axis from the platform angle's zero, a systematic error of "
             "the gyrocompass; turning the head does not tell them apart. The part a·cos Ψ + b·sin Ψ gives the tilt "
-            "of the platform's rotation axis in the device: a = −tan φ0·a_Y, b = −tan φ0·a_X. ± is the expanded "
-            "uncertainty U (k = t_p(ν_eff)); an amplitude within the uncertainties of a and b is no evidence of a tilt"
+            "of the platform's rotation axis in the device: a = −tan φ0·a<sub>Y</sub>, b = −tan φ0·a<sub>X</sub>. ± is the expanded "
+            "uncertainty U (k = t<sub>p</sub>(ν<sub>eff</sub>)); an amplitude within the uncertainties of a and b is no evidence of a tilt"
         ),
     },
 }

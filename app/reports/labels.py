@@ -522,7 +522,7 @@ def _check_same_keys() -> None:
 _check_same_keys()
 
 
-MARKUP = frozenset({"uncertainty_intro", "combined_u", "dof_eff", "expanded_u"})
+MARKUP = frozenset({"uncertainty_intro", "combined_u", "dof_eff", "expanded_u"}) | azimuth_labels.MARKUP
 """The labels that carry markup (a subscript): given to the templates as such, not escaped."""
 
 

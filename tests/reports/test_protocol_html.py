@@ -163,7 +163,7 @@ def test_stage1_and_stage2_numbers_equal_the_stored_ones(ru: str, store: Store, 
     ).fetchall()
     assert len(references) == 4, "a sighting at each of the dividing head's four settings"
     for reference in references:
-        assert f'<td class="n"><b>{number(reference[0], 4, "ru")}</b></td>' in ru
+        assert f" {number(reference[0], 4, 'ru')} " in ru
 
 
 def test_uncertainty_budgets_listed(ru: str, en: str) -> None:

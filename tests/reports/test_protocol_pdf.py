@@ -13,7 +13,7 @@ from reports.conftest import ISSUED, Rendered
 
 from app.cli.main import main
 from app.reports import write_protocols
-from app.reports.render import render_pdf
+from app.reports.render import render_pdf, value_of
 from app.storage.store import Store
 
 
@@ -109,3 +109,37 @@ def test_verify(rendered: Rendered, tmp_path, capsys) -> None:
     stranger.write_text("<html></html>")
     assert main(["report", "--verify", str(stranger), "--db", str(rendered.db)]) == 1
     assert "no issued protocol" in capsys.readouterr().err
+
+
+def test_stage2_per_azimuth_table_mean_and_turning_part_in_either_language(rendered: Rendered) -> None:
+    """pdftotext of both PDFs: a row per setting of the dividing head with its reference and mean error,
+    the mean over the settings, the part that stays and the part that turns, each the number the section
+    computed from the stored run."""
+    from app.reports.runs import load_stage_run
+    from app.reports.sections.stage2 import stage2
+
+    with Store(rendered.db) as store:
+        data = stage2(load_stage_run(store, rendered.ids["stage2"]))
+    separation = data.separation
+    assert len(data.azimuths) == 4 and separation is not None and separation.separated
+    assert separation.constant is not None and separation.cos_part is not None
+    words = {
+        "ru": ("По установкам делительной головки", "Среднее по установкам", "Постоянная часть", "поворачивающаяся"),
+        "en": (
+            "Per setting of the dividing head",
+            "Mean over the settings",
+            "The part that stays",
+            "The part that turns",
+        ),
+    }
+    for lang in ("ru", "en"):
+        text = pdftotext(rendered.paths[(lang, "pdf")]).replace("\u00a0", " ")
+        for phrase in words[lang]:
+            assert phrase in text, (lang, phrase)
+        for a in data.azimuths:
+            row = f"{a.index} {value_of(a.head_deg, 'deg', lang)} {value_of(a.mirror_reading_deg, 'deg', lang)}"
+            assert row in text, (lang, row)
+            assert value_of(a.reference_deg, "deg", lang) in text
+            assert value_of(a.mean_error_deg, "deg", lang) in text
+        assert f"c = {value_of(separation.constant.value_deg, 'deg', lang)} ± " in text
+        assert f"a = {value_of(separation.cos_part.value_deg, 'deg', lang)} ± " in text

@@ -25,13 +25,14 @@ def test_every_stage_has_its_section_and_the_others_their_checks() -> None:
     [
         (
             "stage2_eps_n",
-            [("  - id: reference\n", "  - id: gyro_reference\n")],
-            r":1:1: the protocol's stage 2 section reads the step 'reference', which is missing",
+            [("      - id: reference\n", "      - id: gyro_reference\n")],
+            r":1:1: the protocol's stage 2 section reads the step 'azimuths.reference', which is missing",
         ),
         (
             "stage2_eps_n",
             [("    name: eps_n\n", "    name: epsilon\n"), ("$eps_n}", "$epsilon}")],
-            r":\d+:9: the protocol's stage 2 section reads 'conditions.series' as series named 'eps_n', not 'epsilon'",
+            r":\d+:13: the protocol's stage 2 section reads 'azimuths.conditions.series' as series named 'eps_n', "
+            "not 'epsilon'",
         ),
         (
             "stage3_kpa5",
