@@ -290,6 +290,7 @@ TERMS: dict[str, dict[str, dict[str, str]]] = {
             "delay_s": "запаздывание",
             "noise_v": "шум",
             "turns_each_way": "оборотов в каждую сторону",
+            "head_deg": "угол делительной головки",
             "repeat": "повторение",
         },
         "en": {
@@ -300,6 +301,7 @@ TERMS: dict[str, dict[str, dict[str, str]]] = {
             "delay_s": "delay",
             "noise_v": "noise",
             "turns_each_way": "turns each way",
+            "head_deg": "dividing head angle",
             "repeat": "repeat",
         },
     },

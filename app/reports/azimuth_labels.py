@@ -33,7 +33,7 @@ LABELS: dict[str, dict[str, str]] = {
         "separation_note": (
             "Погрешность каждой установки приближена первой гармоникой e(Ψ) = c + a·cos Ψ + b·sin Ψ по опорному азимуту Ψ "
             "прибора при этой установке (МНК с весами 1/u²). Постоянная часть c — методическая погрешность, общая для "
-            "всех азимутов, и смещения, которые не поворачиваются с прибором: ошибка принятого смещения зеркала δ<sub>m</sub> "
+            "всех азимутов, и смещения, которые не поворачиваются с прибором: ошибка принятого смещения зеркала δ_m "
             "(входит в c с обратным знаком), остаточный наклон шпинделя от вертикали, смещение оси ДУС от нуля отсчёта "
             "угла платформы, систематическая погрешность гирокомпаса; повороты головки их между собой не разделяют. "
             "Часть a·cos Ψ + b·sin Ψ даёт наклон оси вращения платформы в приборе: a = −tg φ0·a<sub>Y</sub>, b = −tg φ0·a<sub>X</sub>. "
@@ -70,7 +70,7 @@ LABELS: dict[str, dict[str, str]] = {
             "The error at each setting is fitted with its first harmonic e(Ψ) = c + a·cos Ψ + b·sin Ψ in the device's "
             "reference azimuth Ψ at that setting (least squares, weights 1/u²). The part that stays, c, is the "
             "method's error common to every azimuth and the biases that do not turn with the device: an error of "
-            "the stated mirror offset δ<sub>m</sub> (it enters c with the opposite sign), the spindle's residual tilt from the "
+            "the stated mirror offset δ_m (it enters c with the opposite sign), the spindle's residual tilt from the "
             "vertical, an offset of the rate sensor (ДУС) axis from the platform angle's zero, a systematic error of "
             "the gyrocompass; turning the head does not tell them apart. The part a·cos Ψ + b·sin Ψ gives the tilt "
             "of the platform's rotation axis in the device: a = −tan φ0·a<sub>Y</sub>, b = −tan φ0·a<sub>X</sub>. ± is the expanded "

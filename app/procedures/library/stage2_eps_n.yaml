@@ -29,12 +29,6 @@ description:
     of the platform's rotation axis).
 instruments: [voltmeter_y, sa1, platform, dividing_head, quadrant, gyrocompass, dus_conditions]
 parameters:
-  azimuths_deg:
-    value: [0, 90, 180, 270]
-    unit: deg
-    title:
-      ru: "Установки делительной головки (повороты прибора по азимуту)"
-      en: "Settings of the dividing head (turns of the device in azimuth)"
   speeds_dps: {value: [3.0, 6.0], unit: deg/s, title: {ru: "Скорости платформы", en: "Platform speeds"}}
   delays_s: {value: [0.0, 0.5], unit: s, title: {ru: "Вносимое запаздывание ДУС", en: "Introduced rate sensor (ДУС) delay"}}
   noise_levels_v: {value: [0.002, 0.01], unit: V, title: {ru: "Уровень шума ДУС", en: "Rate sensor (ДУС) noise level"}}
@@ -45,6 +39,12 @@ parameters:
     title:
       ru: "Оборотов в каждую сторону в сериях матрицы (гармоническому МНК хватает меньшего)"
       en: "Turns each way of the matrix's series (the harmonic fit needs fewer)"
+  azimuths_deg:
+    value: [0, 90, 180, 270]
+    unit: deg
+    title:
+      ru: "Установки делительной головки (повороты прибора по азимуту)"
+      en: "Settings of the dividing head (turns of the device in azimuth)"
   azimuth_tolerance_deg: {value: 0.5, unit: deg, title: {ru: "Допуск азимута", en: "Azimuth tolerance"}}
   verticality_deg: {value: 0.05, unit: deg, title: {ru: "Допуск вертикальности", en: "Verticality tolerance"}}
 steps:
