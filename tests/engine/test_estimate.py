@@ -14,12 +14,14 @@ from app.procedures.loader import load
 def test_stage2_turns_its_matrix_of_series() -> None:
     stage2 = load(procedure_path("stage2_eps_n"))
     estimate = rotation_estimate(stage2, {})
-    # 2 speeds × 2 delays × 2 noise levels × 2 repeats, 2 turns each way: 8 at 3 °/s, 8 at 6 °/s
-    assert estimate.series == 16
-    assert estimate.rotation_s == pytest.approx(8 * 2 * 720 / 3 + 8 * 2 * 720 / 6)
+    # at each of 4 settings of the dividing head 2 speeds × 2 delays × 2 noise levels × 2 repeats, 2 turns
+    # each way: 8 at 3 °/s, 8 at 6 °/s
+    assert estimate.series == 4 * 16
+    assert estimate.rotation_s == pytest.approx(4 * (8 * 2 * 720 / 3 + 8 * 2 * 720 / 6))
+    assert rotation_estimate(stage2, {"azimuths_deg": [0]}).rotation_s == pytest.approx(estimate.rotation_s / 4)
     assert rotation_estimate(stage2, {"turns": 1}).rotation_s == pytest.approx(estimate.rotation_s / 2)
     plan = expand(stage2, parameters_of(stage2, {"turns": 1}))
-    assert {o.loops[0].bindings["turns_each_way"] for o in plan if o.loops} == {1}, "one number, one value"
+    assert {o.loops[-1].bindings["turns_each_way"] for o in plan if len(o.loops) == 2} == {1}, "one number, one value"
 
 
 def test_a_campaign_counts_the_stages_it_includes_with_what_it_passes_them() -> None:

@@ -305,7 +305,7 @@ def test_a_campaign_resumes_in_stage2_with_the_trims_and_the_mount_of_stage1(tmp
         assert stage2_state["knobs"] == pytest.approx(knobs_then, abs=1e-4)
         assert stage2_state["attitude"] == pytest.approx(attitude_then, abs=1e-3)
         assert stage2_state["sa1"] == "omega"
-        assert [e.key for e in seen] == ["trims", "dividing_head.spindle", "sa1"]
+        assert [e.key for e in seen] == ["trims", "dividing_head.spindle", "sa1", "dividing_head.angle"]
         stage3 = store.child_runs(campaign)[2]
         assert {run: store.show_run(run)["procedure_sha256"] for run in (stage1, stage2)} == sha
         assert store.run_row(stage3)["procedure_text"] == procedure_path("stage3_kpa5").read_text(encoding="utf-8")
