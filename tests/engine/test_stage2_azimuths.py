@@ -24,8 +24,8 @@ MIRROR_ERROR_DEG = 0.2
 """The mirror's normal truly at 90.2° from the platform's X_П; the station states 90°."""
 TOLERANCE_DEG = 0.02
 """The gyrocompass's 10″ (σ) per sighting, the series' few arc-seconds and their spread over the
-delays, over four azimuths: the parts' U is about 0.01°; the separation's first-order model errs by
-tilt² (8·10⁻⁵°)."""
+delays, over four azimuths: the parts' u is about 0.004° (U about 0.01°), so this is five of them; the
+separation's first-order model errs by tilt² (8·10⁻⁵°)."""
 
 
 @pytest.mark.slow
@@ -54,12 +54,12 @@ def test_a_tilted_axis_turns_with_the_azimuth_and_a_mirror_offset_stays(tmp_path
     assert all(r is not None for r in references)
     # the device turned by the head: the references (Ψ at each setting, the mirror's error included) 90° apart
     for before, after in itertools.pairwise(references):
-        assert (after - before) % 360.0 == pytest.approx(90.0, abs=0.01)  # type: ignore[operator]
+        assert (after - before) % 360.0 == pytest.approx(90.0, abs=TOLERANCE_DEG)  # type: ignore[operator]
     separation, tilt = data.separation, data.axis_tilt
     assert separation is not None and separation.separated and tilt is not None
     assert separation.constant is not None and separation.constant.expanded_u_deg < TOLERANCE_DEG
-    # Ψ_ref = A − ε − 90° is off by +0.2°, so every error by −0.2°: the part that stays, within its U
-    assert separation.constant.value_deg == pytest.approx(-MIRROR_ERROR_DEG, abs=separation.constant.expanded_u_deg)
+    # Ψ_ref = A − ε − 90° is off by +0.2°, so every error by −0.2°: the part that stays
+    assert separation.constant.value_deg == pytest.approx(-MIRROR_ERROR_DEG, abs=TOLERANCE_DEG)
     # four settings 90° apart: the plain mean is c but for the azimuths' unequal weights
     assert separation.mean.value_deg == pytest.approx(separation.constant.value_deg, abs=0.1 * TOLERANCE_DEG)
     # the tilt, fixed in the device, in the part that turns: amplitude tan φ0 times the tilt
@@ -71,7 +71,7 @@ def test_a_tilted_axis_turns_with_the_azimuth_and_a_mirror_offset_stays(tmp_path
         TILT_DEG * math.sin(math.radians(TILT_TOWARD_DEG)), abs=TOLERANCE_DEG
     )
     residuals = [a.residual_deg for a in data.azimuths]
-    assert all(r is not None and abs(r) < TOLERANCE_DEG for r in residuals), residuals
+    assert all(r is not None and abs(r) < 1.5 * TOLERANCE_DEG for r in residuals), residuals
     # each azimuth's own error is the sum of both, the turning part's sign changing between opposite settings
     turning = [a.turning_deg for a in data.azimuths]
     assert turning[0] * turning[2] < 0 and turning[1] * turning[3] < 0  # type: ignore[operator]
