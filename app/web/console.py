@@ -5,6 +5,7 @@ procedures, with the helpers every router of `app.web.routes` shares."""
 from __future__ import annotations
 
 import datetime as dt
+import re
 import threading
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,7 +19,7 @@ from starlette.datastructures import FormData
 from app.errors import NpoError
 from app.procedures.model import Procedure
 from app.procedures.shipped import PROCEDURES_DIR
-from app.reports.runs import load_stage_run
+from app.reports.runs import StageRun, load_stage_run
 from app.reports.sections.registry import load_reported
 from app.reports.signing import Signer
 from app.station import Station
@@ -190,8 +191,9 @@ class Console:
         return list(found.values())
 
     def _stage(self, run: dict[str, Any], lang: str, db: Path | str) -> dict[str, Any]:
-        """A stage's checks by condition: the checks of each iteration of its top-level loop together,
-        labelled with the loop's values, the steps outside a loop first."""
+        """A stage's checks by condition: the checks of each iteration of its innermost loop together
+        (stage 2's ``azimuths[2].conditions[3]``), labelled with the values of its loops, the steps
+        outside a loop first."""
         with Store(db) as store:
             stage = load_stage_run(store, run["run_id"])
         titles = {
@@ -203,8 +205,8 @@ class Console:
         for m in run["measurements"]:
             if m["verdict"] is None:
                 continue
-            scope = m["step_path"].split(".", 1)[0] if "[" in m["step_path"].split(".", 1)[0] else ""
-            group = groups.setdefault(scope, {"scope": scope, "bindings": stage.bindings.get(scope, {}), "checks": []})
+            scope = _iteration(m["step_path"])
+            group = groups.setdefault(scope, {"scope": scope, "bindings": _bindings(stage, scope), "checks": []})
             step_id = m["step_path"].rsplit(".", 1)[-1]
             label = titles.get(step_id) or texts.term("check", m["name"].rsplit(".", 1)[-1], lang)
             group["checks"].append(dict(m, run_id=run["run_id"], label=label))
@@ -246,10 +248,23 @@ COVERAGE = 2.0
 """k of the expanded uncertainties the console shows, as the protocols (app.reports.sections.stage1)."""
 
 
-def _scope_number(scope: str) -> int:
-    """``positions[12]`` → 12, so the conditions come in the order they ran."""
-    number = scope.partition("[")[2].rstrip("]")
-    return int(number) if number.isdigit() else 0
+def _scope_number(scope: str) -> tuple[int, ...]:
+    """``positions[12]`` → (12,), ``azimuths[2].conditions[3]`` → (2, 3): the conditions in the order they ran."""
+    return tuple(int(number) for number in re.findall(r"\[(\d+)\]", scope))
+
+
+def _iteration(path: str) -> str:
+    """The innermost loop iteration a step ran in: ``azimuths[2].conditions[3].series`` →
+    ``azimuths[2].conditions[3]``; "" outside a loop."""
+    return path[: path.rindex("]") + 1] if "]" in path else ""
+
+
+def _bindings(stage: StageRun, scope: str) -> dict[str, Any]:
+    """The values of every loop around ``scope``, the outer first (an inner loop's ``repeat`` wins)."""
+    values: dict[str, Any] = {}
+    for end in (i + 1 for i, character in enumerate(scope) if character == "]"):
+        values.update(stage.bindings.get(scope[:end], {}))
+    return values
 
 
 def console_of(request: Request) -> Console:

@@ -138,11 +138,11 @@ def test_a_short_stage3_run_from_start_to_protocol(console: Server, page: Any, s
 def test_the_start_page_says_what_a_shorter_stage2_series_saves(console: Server, page: Any) -> None:
     """Typing fewer turns each way in stage 2's parameters updates the estimate as it is typed."""
     page.goto(f"{console.url}/start?procedure=stage2_eps_n")
-    assert page.text_content("#estimate") == "The platform turns: 16 series, 1.6 h"
+    assert page.text_content("#estimate") == "The platform turns: 64 series, 6.4 h"
     page.click("details.params summary")
     page.fill("#param-turns", "1")
     page.wait_for_selector("#estimate-difference")
-    assert page.text_content("#estimate-difference") == "48 min"
+    assert page.text_content("#estimate-difference") == "3.2 h"
     assert "saved" in (page.text_content("#estimate") or "")
 
 
@@ -318,7 +318,8 @@ def test_the_whole_campaign_watched_with_the_simulated_operator(tmp_path: Path, 
         assert "Масштабный коэффициент" in page.inner_text("#constants") and "±" in page.inner_text("#constants")
         assert page.locator("#results details.stage").count() == 3
         conditions = page.locator("#results details.condition")
-        assert conditions.count() == 2 + 16 + 72, "stage 1 and 2's own checks, each εN series, each position"
+        # stage 2's series: 8 conditions at each of the 4 settings of the dividing head, the campaign's one repeat
+        assert conditions.count() == 2 + 32 + 72, "stage 1 and 2's own checks, each εN series, each position"
         assert page.locator("#results details.condition[open]").count() <= 2, "passed conditions are folded"
         assert page.locator("#results tbody tr:visible").count() < 30, "not 240 rows"
         assert not foreign(page.evaluate(SHOWN_TEXT), "ru"), sorted(set(foreign(page.evaluate(SHOWN_TEXT), "ru")))

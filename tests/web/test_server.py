@@ -212,19 +212,20 @@ def test_runs_and_history_pages(loopback: TestClient) -> None:
 
 
 def test_the_start_page_estimates_the_rotation_and_the_time_a_shorter_series_saves(tmp_path: Path) -> None:
-    """Stage 2's matrix as shipped: 2 speeds × 2 delays × 2 noise levels × 2 repeats = 16 series of 2
-    turns each way, 8 at 3 °/s (8 min each) and 8 at 6 °/s (4 min): 96 min (1.6 h). One turn each way (the
-    harmonic fit on the trigger pulses needs no more) halves it, and the page says what it saves."""
+    """Stage 2's matrix as shipped, at each of the dividing head's 4 settings: 2 speeds × 2 delays × 2 noise
+    levels × 2 repeats = 16 series of 2 turns each way, 8 at 3 °/s (8 min each) and 8 at 6 °/s (4 min):
+    96 min, 6.4 h in all. One turn each way (the harmonic fit on the trigger pulses needs no more) halves
+    it, and the page says what it saves."""
     station = parse_station(NO_INSTRUMENTS, "test-station.yaml")
     shipped = Console(tmp_path / "npo.sqlite", station, require_sign_in=False, lang="en")
     with TestClient(create_app(shipped), base_url=BASE, follow_redirects=False) as client:
         page = client.get("/start?procedure=stage2_eps_n").text
-        assert re.search(r'id="estimate">The platform turns: 16 series, 1\.6 h</p>', page), page
+        assert re.search(r'id="estimate">The platform turns: 64 series, 6\.4 h</p>', page), page
         shorter = client.get("/start/estimate", params={"procedure": "stage2_eps_n", "param.turns": "1"}).text
-        assert "16 series, 48 min (with the procedure&#39;s own parameters 1.6 h: saved" in shorter
-        assert '<b id="estimate-difference">48 min</b>' in shorter
+        assert "64 series, 3.2 h (with the procedure&#39;s own parameters 6.4 h: saved" in shorter
+        assert '<b id="estimate-difference">3.2 h</b>' in shorter
         longer = client.get("/start/estimate", params={"procedure": "stage2_eps_n", "param.turns": "3"}).text
-        assert "16 series, 2.4 h" in longer and 'longer by <b id="estimate-difference">48 min</b>' in longer
+        assert "64 series, 9.6 h" in longer and 'longer by <b id="estimate-difference">3.2 h</b>' in longer
         wrong = client.get("/start/estimate", params={"procedure": "stage2_eps_n", "param.turns": "many"}).text
         assert wrong.strip().endswith('id="estimate"></p>')
         campaign = client.get("/start?procedure=campaign").text

@@ -5,8 +5,12 @@ title:
   ru: "Испытания макета НПО: калибровка, серии εN, углы на стенде КПА-5"
   en: "Tests of the engineering model of the ground orientation device (НПО): calibration, εN series, angles on the KPA-5 stand"
 description:
-  ru: "Три этапа методики для одного прибора, каждый своим прогоном."
-  en: "The method's three stages for one device, each as a run of its own."
+  ru: >-
+    Три этапа методики для одного прибора, каждый своим прогоном. Этап 2 повторяет каждое условие опыта
+    при четырёх установках делительной головки, а не дважды при одной.
+  en: >-
+    The method's three stages for one device, each as a run of its own. Stage 2 repeats each test
+    condition at the dividing head's four settings rather than twice at one.
 instruments: []
 parameters:
   turns: {value: 2, unit: turn, title: {ru: "Оборотов в каждую сторону", en: "Turns each way"}}
@@ -21,7 +25,7 @@ steps:
   - id: stage2
     kind: procedure
     file: stage2_eps_n.yaml
-    parameters: {turns: $turns, azimuths_deg: $azimuths_deg}
+    parameters: {turns: $turns, azimuths_deg: $azimuths_deg, repeats: 1}
   - id: stage3
     kind: procedure
     file: stage3_kpa5.yaml
