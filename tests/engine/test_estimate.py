@@ -28,7 +28,7 @@ def test_a_campaign_counts_the_stages_it_includes_with_what_it_passes_them() -> 
     campaign = load(procedure_path("campaign"))
     stage2, stage3 = (load(procedure_path(name)) for name in ("stage2_eps_n", "stage3_kpa5"))
     whole = rotation_estimate(campaign, {})
-    parts = [rotation_estimate(stage2, {"turns": 2}), rotation_estimate(stage3, {"turns": 2})]
+    parts = [rotation_estimate(stage2, {"turns": 2, "repeats": 1}), rotation_estimate(stage3, {"turns": 2})]
     assert whole.series == sum(p.series for p in parts) and whole.series > 16
     assert whole.rotation_s == pytest.approx(sum(p.rotation_s for p in parts))
     assert rotation_estimate(campaign, {"turns": 1}).rotation_s == pytest.approx(whole.rotation_s / 2)
