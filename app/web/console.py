@@ -206,7 +206,15 @@ class Console:
             if m["verdict"] is None:
                 continue
             scope = _iteration(m["step_path"])
-            group = groups.setdefault(scope, {"scope": scope, "bindings": _bindings(stage, scope), "checks": []})
+            group = groups.setdefault(
+                scope,
+                {
+                    "scope": scope,
+                    "number": ".".join(str(n) for n in _scope_number(scope)),
+                    "bindings": _bindings(stage, scope),
+                    "checks": [],
+                },
+            )
             step_id = m["step_path"].rsplit(".", 1)[-1]
             label = titles.get(step_id) or texts.term("check", m["name"].rsplit(".", 1)[-1], lang)
             group["checks"].append(dict(m, run_id=run["run_id"], label=label))
