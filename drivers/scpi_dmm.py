@@ -37,6 +37,14 @@ only when it changes) and ``INIT``, which puts the meter in wait-for-trigger wit
 to its memory (512 readings on the 34401A: ``reading_memory``); `fetch_readings` sends ``FETC?``,
 which the meter answers once it has taken all n. A lost link then is not retried: the readings were
 in the instrument's memory. `read_volts` afterwards puts the trigger source and count back.
+
+A meter armed and not read to the end (its series failed, was retried or interrupted before all the
+triggers came) is still in wait-for-trigger, where it ignores another ``INIT`` (``-213,"Init
+ignored"``: a measurement initiation refused while one is in progress) and goes on filling its
+memory for the old count. The 34401A has no ``ABORt``; what returns it to idle is a device clear
+(a bus message, Ctrl-C on RS-232, a VISA clear: a different thing on each transport) or ``*RST``. So
+its next use, an ``arm_external`` or a `read_volts`, starts with the reset and the configuration
+(``*CLS``, ``*RST``, …), the same on every transport, as after a lost link.
 """
 
 from __future__ import annotations
@@ -182,10 +190,9 @@ class ScpiDmm:
             reply = self._query("FETC?", wait_s=wait_s, max_bytes=count * _READING_BYTES + _MAX_LINE_BYTES)
         except _LinkLost as lost:
             raise self._error(f"connection lost ({lost.cause}): the readings in its memory are lost", "FETC?") from None
-        except DriverError:
-            self._restore_pending = self._configured  # still waiting for triggers: reset before the next use
-            raise
-        return self._parse_readings(reply, count, "FETC?")
+        readings = self._parse_readings(reply, count, "FETC?")
+        self._restore_pending = False  # the trigger count is complete: the meter is idle again
+        return readings
 
     def close(self) -> None:
         """Release the port; reading afterwards raises DriverError."""
@@ -261,6 +268,7 @@ class ScpiDmm:
             self._configure()
         self._set_trigger("EXT", count)
         self._set_samples(1)
+        self._restore_pending = self._configured  # waiting for triggers until a FETC? has them all
         self._command("INIT")
 
     def _set_trigger(self, source: str, count: int) -> None:

@@ -7,6 +7,7 @@ the wire, the errors and the recovery) is what happens with the instrument on a 
 from __future__ import annotations
 
 import time
+from collections import deque
 from collections.abc import Callable, Iterator
 
 import pytest
@@ -351,3 +352,20 @@ def test_readings_at_115200_baud_never_beat_the_link() -> None:
         readings_per_s = 500 / (time.monotonic() - started)
     link_limit = 115200 / 10 / 16
     assert readings_per_s <= 1.01 * link_limit
+
+
+def test_a_meter_left_waiting_for_triggers_is_reset_before_it_is_armed_again(server: Server) -> None:
+    """A series armed the meter and failed before its triggers came (the platform stopped): the meter
+    is still in wait-for-trigger, where another INIT is ignored with -213 "Init ignored". The retried
+    series' arming therefore starts with *CLS *RST and the configuration, then arms afresh; without
+    it the retry failed with the -213 and the series lost its ДУС amplitude. No clock is wired to
+    the simulated trigger system, so no trigger ever comes."""
+    with open_dmm(server) as dmm:
+        dmm.arm_external(4)
+        assert server.instrument.trigger.waiting
+        dmm.arm_external(3)
+        assert server.instrument.trigger.waiting and server.instrument.trigger.count == 3
+        assert server.instrument.errors == deque()
+    arm_4 = b"TRIG:SOUR EXT\nSYST:ERR?\nTRIG:COUN 4\nSYST:ERR?\nSAMP:COUN 1\nSYST:ERR?\nINIT\nSYST:ERR?\n"
+    arm_3 = arm_4.replace(b"TRIG:COUN 4", b"TRIG:COUN 3")
+    assert bytes(server.received) == CONFIGURE_BYTES + arm_4 + CONFIGURE_BYTES + arm_3
