@@ -719,6 +719,13 @@ def decimal(value: float, digits: int, lang: str) -> str:
     return shown.replace(".", ",") if language(lang) == "ru" else shown
 
 
+def significant(value: float, digits: int, lang: str) -> str:
+    """``value`` to ``digits`` significant digits (an operator's answer, whatever its size), a decimal
+    comma in Russian."""
+    shown = f"{value:.{digits}g}"
+    return shown.replace(".", ",") if language(lang) == "ru" else shown
+
+
 def number(value: float | int | None, unit: str, lang: str) -> str:
     """A value as every display prints it: the decimals of its unit (`DIGITS`), a dash for none."""
     if value is None:

@@ -28,7 +28,7 @@ from app.web import i18n
 from app.web.hosts import HostPolicy
 from app.web.lab import Lab
 from app.web.limits import FieldTooLong, check_fields
-from app.web.pages import environment, fmt_seconds
+from app.web.pages import environment, fmt, fmt_seconds
 from app.web.runs import Actor, RunManager
 from app.web.security import LazyToken, Sessions, SessionsFull, WebSession, same_origin, token_ok
 from app.web.throttle import SignInThrottle
@@ -94,6 +94,8 @@ class Console:
             "term": lambda kind, key: texts.term(kind, key, lang),
             "qty": lambda value, unit: texts.quantity(value, unit, lang, "\u00a0"),
             "value_of": lambda value, unit: texts.number(value, unit, lang),
+            "dec": lambda value, digits: texts.decimal(value, digits, lang),
+            "num": lambda value: fmt(value, lang),
             "lim": lambda low, high, unit="": texts.limits(low, high, unit, lang),
             "binding": lambda name, value: texts.binding(name, value, lang),
             "path": request.url.path,

@@ -1,5 +1,5 @@
-"""The console's pages as the templates see them: the Jinja2 environment and its number, limit, time
-and angle filters."""
+"""The console's pages as the templates see them: the Jinja2 environment, its time and angle filters,
+and the number and time formats the console's context gives them in the page's language."""
 
 from __future__ import annotations
 
@@ -14,14 +14,15 @@ import jinja2
 from app import __version__
 from app.web import i18n
 from drivers.angles import format_dms
-from drivers.texts import decimal
+from drivers.texts import decimal, significant
 
 TEMPLATES = Path(str(resources.files("app.web") / "templates"))
 PANELS = ("status", "question", "messages", "live", "matrix", "results")
 """The live panels of a run's page, each sent as one event of its stream."""
 
 
-def fmt(value: Any, digits: int = 6) -> str:
+def fmt(value: Any, lang: str, digits: int = 6) -> str:
+    """A value of no known unit (an operator's answer) in ``lang``'s decimal sign."""
     if value is None:
         return "—"
     if isinstance(value, bool):
@@ -29,15 +30,8 @@ def fmt(value: Any, digits: int = 6) -> str:
     if isinstance(value, (int, float)):
         if isinstance(value, float) and not math.isfinite(value):
             return str(value)
-        return f"{value:.{digits}g}".replace("-", "−")
+        return significant(value, digits, lang).replace("-", "−")
     return str(value)
-
-
-def fmt_limits(low: Any, high: Any, unit: str = "") -> str:
-    if low is None and high is None:
-        return ""
-    unit = f" {unit}" if unit else ""
-    return f"{'' if low is None else fmt(low)} … {'' if high is None else fmt(high)}{unit}"
 
 
 def fmt_seconds(seconds: float | None, lang: str) -> str:
@@ -74,6 +68,6 @@ def environment() -> jinja2.Environment:
         lstrip_blocks=True,
         undefined=jinja2.StrictUndefined,
     )
-    env.filters.update(num=fmt, limits=fmt_limits, when=fmt_when, dms=fmt_angle)
+    env.filters.update(when=fmt_when, dms=fmt_angle)
     env.globals.update(version=__version__, panels=PANELS)
     return env

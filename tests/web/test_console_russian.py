@@ -2,7 +2,7 @@
 procedure: a stage-3 run started (the same procedure in the other language is one procedure), a
 vernier reading far from the setting asked again with the difference and kept as a deviation, and
 every page read for words of the other script (identifiers — step paths, station names, procedure
-ids, in monospace — are codes, not words). The protocol downloaded in Russian names the deviation
+ids, in monospace — are codes, not words), the live series' angles with the decimal comma. The protocol downloaded in Russian names the deviation
 and has its number once in its running header."""
 
 from __future__ import annotations
@@ -91,6 +91,12 @@ def test_a_russian_run_on_a_database_with_an_english_one(russian: Server, page: 
     angle(page, "0")
     wait_key(page, "stand.phi")
     angle(page, "0")
+    trips = page.wait_for_function(
+        "() => { const cells = [...document.querySelectorAll('table.trips td.n')].map(c => c.textContent);"
+        " return cells.length ? cells : null; }",
+        timeout=60_000,
+    ).json_value()
+    assert all(re.fullmatch(r"-?\d+,\d{3}", angle_text) for angle_text in trips), f"the series' trips: {trips}"
     page.wait_for_selector("#run-status", timeout=60_000)
     assert page.get_attribute("#run-status", "data-status") in ("passed", "failed")
     assert_russian(page, "the finished run's page")
