@@ -15,6 +15,7 @@ in parentheses: a rate sensor (ДУС), a voltmeter X (ЦВX), the gyrocompass (
 from __future__ import annotations
 
 import math
+import re
 import string
 from collections.abc import Mapping
 from typing import Literal
@@ -251,6 +252,32 @@ TERMS: dict[str, dict[str, dict[str, str]]] = {
             "retry": "Repeat this step",
             "skip": "Skip this step, giving a reason",
             "abort": "Abort the run",
+        },
+    },
+    "instrument_kind": {
+        # what our own drivers' and the simulator's identities name (`identity`): descriptive words,
+        # keyed by the English of the stored identity
+        "ru": {
+            "1Г17 gyrocompass": "гирокомпас 1Г17",
+            "KPA-5 stand": "стенд КПА-5",
+            "optical quadrant": "оптический квадрант",
+            "optical dividing head": "оптическая делительная головка",
+            "ДУС signal conditions": "задатчик условий сигнала ДУС",
+            "trim resistors": "подстроечные резисторы",
+            "platform drive": "привод платформы",
+            "SA1 relay module": "релейный модуль SA1",
+            "control unit": "блок управления",
+        },
+        "en": {
+            "1Г17 gyrocompass": "gyrocompass (1Г17)",
+            "KPA-5 stand": "KPA-5 stand",
+            "optical quadrant": "optical quadrant",
+            "optical dividing head": "optical dividing head",
+            "ДУС signal conditions": "rate sensor (ДУС) signal conditions",
+            "trim resistors": "trim resistors",
+            "platform drive": "platform drive",
+            "SA1 relay module": "SA1 relay module",
+            "control unit": "control unit",
         },
     },
     "direction": {
@@ -577,6 +604,10 @@ TEXTS: dict[str, dict[str, str]] = {
         "ru": "привод дал {pulses} импульсов ({direction}), меньше {count}, которых ждал вольтметр",
         "en": "the drive pulsed {pulses} times ({direction}), fewer than the {count} the voltmeter waited for",
     },
+    # an instrument's identity as a protocol shows it (`identity`)
+    "identity.manual": {"ru": "ручное средство: {kind}", "en": "manual: {kind}"},
+    "identity.simulator": {"ru": "симулятор: {kind}", "en": "simulator: {kind}"},
+    "identity.serial": {"ru": ", зав. № {serial}", "en": ", s/n {serial}"},
     # the terminal's view of a run (app.cli.progress)
     "terminal.series": {
         "ru": "    серия {direction}: {travel} из {target}, ε = {angle}, срабатываний: {trips}{left}",
@@ -717,6 +748,26 @@ def decimal(value: float, digits: int, lang: str) -> str:
     if shown.startswith("-") and float(shown) == 0.0:
         shown = shown[1:]
     return shown.replace(".", ",") if language(lang) == "ru" else shown
+
+
+_OWN_IDENTITY = re.compile(r"(manual|simulator): (.+?)(?:, s/n (.+))?")
+"""The identity our hand-read instruments and the simulator's stand-ins give (`drivers.manual`)."""
+_SIMULATED_DEVICE = re.compile(r"(NPO-SIM) (.+) (v\d+)")
+"""The simulated Modbus modules' device identification: vendor, product, revision."""
+
+
+def identity(stored: str, lang: str) -> str:
+    """An instrument's stored identity in ``lang``: the descriptive words of our own instruments'
+    and the simulator's identities translated (model names and serial numbers as they are); an
+    instrument's own reply (``*IDN?``, a module's identification) as it gave it."""
+    own = _OWN_IDENTITY.fullmatch(stored)
+    if own and own[2] in TERMS["instrument_kind"]["en"]:
+        serial = text("identity.serial", lang, serial=own[3]) if own[3] else ""
+        return text(f"identity.{own[1]}", lang, kind=term("instrument_kind", own[2], lang)) + serial
+    simulated = _SIMULATED_DEVICE.fullmatch(stored)
+    if simulated and simulated[2] in TERMS["instrument_kind"]["en"]:
+        return f"{simulated[1]} {term('instrument_kind', simulated[2], lang)} {simulated[3]}"
+    return stored
 
 
 def significant(value: float, digits: int, lang: str) -> str:

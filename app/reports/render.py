@@ -104,6 +104,7 @@ def environment(lang: str) -> jinja2.Environment:
     env.filters["g"] = lambda value: short(value, lang)
     env.filters["when"] = when
     env.filters["unit"] = lambda unit: unit_symbol(unit, lang)
+    env.filters["identity"] = lambda stored: texts.identity(stored, lang)
     env.globals["inf"] = math.inf
     env.filters["svg"] = embed_svg
     return env

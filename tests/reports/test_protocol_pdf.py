@@ -143,3 +143,25 @@ def test_stage2_per_azimuth_table_mean_and_turning_part_in_either_language(rende
             assert value_of(a.mean_error_deg, "deg", lang) in text
         assert f"c = {value_of(separation.constant.value_deg, 'deg', lang)} ± " in text
         assert f"a = {value_of(separation.cos_part.value_deg, 'deg', lang)} ± " in text
+
+
+def test_the_instruments_identities_read_in_the_protocols_language(rendered: Rendered) -> None:
+    """The identities of the hand-read instruments and of the simulator's stand-ins are our own words:
+    the Russian protocol translates them (model names and serial numbers as they are); an
+    instrument's own reply (the voltmeter's *IDN?) stays as the instrument gave it."""
+    ru = pdftotext(rendered.paths[("ru", "pdf")])
+    instruments = ru.split("3. Средства измерений", 1)[1].split("4. Результаты", 1)[0]
+    # the station's names (gyrocompass, quadrant, …) and drivers are codes, and not looked for
+    english = ("simulator", "manual", "optical", "dividing", "resistors", "conditions", "drive")
+    left = [
+        w for w in english + ("relay", "module", "s/n") if re.search(rf"(?<![\w/]){re.escape(w)}(?![\w/])", instruments)
+    ]
+    assert not left, f"English in the Russian protocol's instruments: {left}"
+    assert "NPO-BENCH,SIM-34401A,SIM-DMM-Y,1.0" in instruments
+    html = {lang: rendered.text(lang) for lang in ("ru", "en")}
+    assert "симулятор: оптическая делительная головка, зав. № SIM-HEAD" in html["ru"]
+    assert "ручное средство: гирокомпас 1Г17, зав. № SIM-1G17" in html["ru"]
+    assert "NPO-SIM привод платформы v1" in html["ru"]
+    assert "simulator: optical dividing head, s/n SIM-HEAD" in html["en"]
+    assert "simulator: rate sensor (ДУС) signal conditions" in html["en"] and "NPO-SIM platform drive v1" in html["en"]
+    assert "manual: gyrocompass (1Г17), s/n SIM-1G17" in html["en"]
