@@ -29,7 +29,7 @@ from app.station import Instruments, Station, accuracy_u_deg, open_instruments
 from app.storage.store import IncludedProcedure, InstrumentInfo, RunInfo, Store
 from drivers.errors import DriverError
 from drivers.protocols import Operator
-from drivers.texts import text
+from drivers.texts import Said, operator_words, said, said_in, text
 
 
 @dataclass
@@ -87,16 +87,14 @@ def _instrument_infos(bench: Bench, names: tuple[str, ...]) -> list[InstrumentIn
     return infos
 
 
-def overdue_warnings(
-    station: Station, names: tuple[str, ...], lang: str = "en", today: dt.date | None = None
-) -> list[str]:
-    """The instruments whose calibration is overdue, in ``lang`` (the run's: they go into its record)."""
+def overdue_warnings(station: Station, names: tuple[str, ...], today: dt.date | None = None) -> list[Said]:
+    """The instruments whose calibration is overdue (`drivers.texts.said`: they go into the record)."""
     today = today or dt.date.today()
     warnings = []
     for name in names:
         due = station.instruments[name].calibration_due
         if due is not None and due < today:
-            warnings.append(text("engine.overdue", lang, instrument=name, date=due.isoformat()))
+            warnings.append(said("engine.overdue", instrument=name, date=due.isoformat()))
     return warnings
 
 
@@ -170,11 +168,12 @@ class Session:
             _instrument_infos(self.bench, names),
         )
         lang = self.bench.lang
-        warnings = overdue_warnings(self.bench.station, names, lang)
+        warnings = overdue_warnings(self.bench.station, names)
         if calibration is not None and calibration.override is not None:
-            warnings.append(text("engine.calibration_overridden", lang, reason=calibration.override))
-        for warning in warnings:
-            self.store.log(run_id, "warning", warning)
+            warnings.append(said("engine.calibration_overridden", reason=operator_words(calibration.override)))
+        for what in warnings:
+            warning, warning_said = said_in(what, lang)
+            self.store.log(run_id, "warning", warning, said=warning_said)
             self.bench.operator.show(text("engine.warning", lang, warning=warning))
         return run_id
 

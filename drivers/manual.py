@@ -19,7 +19,7 @@ import math
 from drivers.angles import format_dms
 from drivers.operator import OperatorAbort, limits_text, shown_number
 from drivers.protocols import Operator, StandPosition
-from drivers.texts import LANGS, Lang, quantity, term, text
+from drivers.texts import LANGS, Lang, Said, quantity, said, term, text
 from drivers.vocabulary import POINTINGS, SENSORS, SPINDLES, Pointing, Sensor, Spindle
 
 PSI_RANGE_DEG = (0.0, 360.0)
@@ -168,7 +168,7 @@ class ManualStand(_ManualInstrument):
         )
         if self.operator.confirm(prompt, key="stand.set"):
             return StandPosition(_wrap_360(psi_deg), theta_deg, phi_deg, from_verniers=False)
-        remarks: list[str] = []
+        remarks: list[Said] = []
         psi = _wrap_360(self._vernier("Ψ", "psi", psi_deg, PSI_RANGE_DEG, self.psi_resolution_deg, remarks))
         theta = self._vernier("Θ", "theta", theta_deg, THETA_RANGE_DEG, self.theta_resolution_deg, remarks)
         phi = self._vernier("Φ", "phi", phi_deg, PHI_RANGE_DEG, self.phi_resolution_deg, remarks)
@@ -181,7 +181,7 @@ class ManualStand(_ManualInstrument):
         set_deg: float,
         range_deg: tuple[float, float],
         accuracy_deg: float,
-        remarks: list[str],
+        remarks: list[Said],
     ) -> float:
         """One vernier reading, asked again while it is implausibly far from the setting and the
         operator does not confirm it."""
@@ -201,7 +201,7 @@ class ManualStand(_ManualInstrument):
                 "limit": format_dms(limit_deg, 0),
             }
             if self.operator.confirm(self._text("stand_far", **shown), key=f"stand.far.{angle}"):
-                remarks.append(self._text("stand_deviation", **shown))
+                remarks.append(said("manual.stand_deviation", **shown))
                 return read_deg
 
 

@@ -51,9 +51,9 @@ class StandPosition:
     theta_deg: float
     phi_deg: float
     from_verniers: bool
-    remarks: tuple[str, ...] = ()
-    """What the record must say about the setting: a vernier reading far from it that the operator
-    confirmed (a deviation)."""
+    remarks: tuple[dict[str, Any], ...] = ()
+    """What the record must say about the setting (`drivers.texts.said`): a vernier reading far from it
+    that the operator confirmed (a deviation)."""
 
 
 @runtime_checkable

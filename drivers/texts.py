@@ -14,11 +14,12 @@ in parentheses: a rate sensor (ДУС), a voltmeter X (ЦВX), the gyrocompass (
 
 from __future__ import annotations
 
+import json
 import math
 import re
 import string
 from collections.abc import Mapping
-from typing import Literal
+from typing import Any, Literal
 
 Lang = Literal["ru", "en"]
 LANGS: tuple[Lang, ...] = ("ru", "en")
@@ -604,6 +605,9 @@ TEXTS: dict[str, dict[str, str]] = {
         "ru": "привод дал {pulses} импульсов ({direction}), меньше {count}, которых ждал вольтметр",
         "en": "the drive pulsed {pulses} times ({direction}), fewer than the {count} the voltmeter waited for",
     },
+    "engine.skipped": {"ru": "{path}: {reason}", "en": "{path}: {reason}"},
+    # the operator's words in a record said again (`render`)
+    "said.operator": {"ru": "«{words}» (слова оператора)", "en": "“{words}” (the operator's words)"},
     # an instrument's identity as a protocol shows it (`identity`)
     "identity.manual": {"ru": "ручное средство: {kind}", "en": "manual: {kind}"},
     "identity.simulator": {"ru": "симулятор: {kind}", "en": "simulator: {kind}"},
@@ -748,6 +752,76 @@ def decimal(value: float, digits: int, lang: str) -> str:
     if shown.startswith("-") and float(shown) == 0.0:
         shown = shown[1:]
     return shown.replace(".", ",") if language(lang) == "ru" else shown
+
+
+Said = dict[str, Any]
+"""What a recorded note or log entry says, so that it can be said again in either language: a
+catalogue text (``{"key": …, "values": {…}}``, a value itself a `Said` or plain), a closed vocabulary's
+word (``{"term": [kind, key]}``), a number with its unit (``{"quantity": [value, unit]}``), the operator's words as typed (``{"operator": …}``), or a message
+in its own words (``{"verbatim": …}``: an instrument's error, say); a list of them is said one after
+another, joined by "; "."""
+
+
+def said(key: str, **values: object) -> Said:
+    return {"key": key, "values": values}
+
+
+def said_term(kind: str, key: str) -> Said:
+    return {"term": [kind, key]}
+
+
+def said_quantity(value: float, unit: str) -> Said:
+    return {"quantity": [value, unit]}
+
+
+def operator_words(words: str) -> Said:
+    return {"operator": words}
+
+
+def verbatim(message: str) -> Said:
+    return {"verbatim": message}
+
+
+def render(what: Said | list[Said], lang: str, *, marked: bool = False) -> str:
+    """``what`` in ``lang``; ``marked`` quotes the operator's words and says whose they are (a
+    protocol's reader must tell them from the program's)."""
+    if isinstance(what, list):
+        return "; ".join(render(part, lang, marked=marked) for part in what)
+    if "operator" in what:
+        return text("said.operator", lang, words=what["operator"]) if marked else str(what["operator"])
+    if "verbatim" in what:
+        return str(what["verbatim"])
+    if "term" in what:
+        return term(what["term"][0], what["term"][1], lang)
+    if "quantity" in what:
+        return quantity(what["quantity"][0], what["quantity"][1], lang)
+    values = {
+        name: render(value, lang, marked=marked) if isinstance(value, (dict, list)) else value
+        for name, value in what["values"].items()
+    }
+    return text(what["key"], lang, **values)
+
+
+def said_in(what: Said | list[Said], lang: str) -> tuple[str, str]:
+    """``what`` in the run's language and as it is recorded beside that text (`recorded`)."""
+    return render(what, lang), recorded(what)
+
+
+def recorded(what: Said | list[Said]) -> str:
+    """``what`` as the results database keeps it beside the text (`rendered` reads it back)."""
+    return json.dumps(what, ensure_ascii=False, sort_keys=True)
+
+
+def rendered(stored_text: str, stored_said: str | None, lang: str) -> str:
+    """A recorded note or log entry in ``lang``, the operator's words marked; as stored where it
+    was recorded without its catalogue form (before schema 9), or with one this catalogue no longer
+    has."""
+    if not stored_said:
+        return stored_text
+    try:
+        return render(json.loads(stored_said), lang, marked=True)
+    except (KeyError, IndexError, TypeError, ValueError, AttributeError):
+        return stored_text
 
 
 _OWN_IDENTITY = re.compile(r"(manual|simulator): (.+?)(?:, s/n (.+))?")

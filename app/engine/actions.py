@@ -16,6 +16,7 @@ from app.procedures.model import Step
 from app.steps.kind import Context, Outcome, Produced, text_of
 from app.storage.store import Established, StepRecord, StoredState
 from drivers.protocols import Conditions, DividingHead, Gyrocompass, Platform, Quadrant, Restorable, Stand, Switch
+from drivers.texts import said_in
 from drivers.vocabulary import POINTINGS, SA1_POSITIONS, SENSORS, SPINDLES, Sa1Position, Spindle
 
 
@@ -58,7 +59,7 @@ def _stand_position(driver: Stand, value: None, args: dict[str, Any]) -> dict[st
         "from_verniers": "yes" if position.from_verniers else "no",
     }
     if position.remarks:
-        outputs[NOTE] = "; ".join(position.remarks)
+        outputs[NOTE] = list(position.remarks)
     return outputs
 
 
@@ -212,7 +213,7 @@ def run_action(occurrence: Occurrence, ctx: Context) -> Outcome:
     args = ctx.values.resolve(occurrence, spec.get("args") or {})
     driver = ctx.instruments[action.instrument]
     outputs = action.call(driver, value, args)
-    note = str(outputs.pop(NOTE, ""))
+    remarks = outputs.pop(NOTE, [])
     produced: dict[str, Any] = {}
     units: dict[str, str] = {}
     for key, output in outputs.items():
@@ -225,7 +226,8 @@ def run_action(occurrence: Occurrence, ctx: Context) -> Outcome:
         if isinstance(driver, Restorable):
             data["instrument"] = driver.established()
         established = Established(action.establishes, action.instrument, False, data)
-    return Outcome(StepRecord("passed", note=note), produced, units, established=established)
+    note, note_said = said_in(remarks, ctx.lang) if remarks else ("", "")
+    return Outcome(StepRecord("passed", note=note, note_said=note_said), produced, units, established=established)
 
 
 def reestablish_action(stored: StoredState, ctx: Context) -> str:

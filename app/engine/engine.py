@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -31,7 +32,7 @@ from app.storage.store import StepRecord, Store, count_states, now_iso
 from drivers.errors import DriverError
 from drivers.operator import OperatorAbort
 from drivers.protocols import Instrument, Operator, SafeState
-from drivers.texts import term, text
+from drivers.texts import Said, operator_words, render, said, said_in, said_term, text, verbatim
 
 
 class NotReestablished(NpoError):
@@ -247,7 +248,7 @@ class Engine:
             if outcome.operator_gone:
                 raise RunAborted(f"{occurrence.path}: {record.note}")
             if record.state == "aborted":
-                if self._after_interruption(index, occurrence, record.note) == "skip":
+                if self._after_interruption(index, occurrence, noted(record)) == "skip":
                     return
                 continue
             path = occurrence.path
@@ -255,12 +256,10 @@ class Engine:
                 prompt = self._text("engine.on_error", step=self._title(occurrence), error=record.error)
                 choice = self._decide(occurrence, "on_error", prompt, ("retry", "skip", "abort"))
                 if choice == "retry":
-                    self.store.log(
-                        self.run_id, "retry", self._text("engine.retried", path=path, why=record.error), step_id
-                    )
+                    self._log("retry", said("engine.retried", path=path, why=verbatim(record.error)), step_id)
                     continue
                 if choice == "skip":
-                    self._skip(index, occurrence, record.error)
+                    self._skip(index, occurrence, verbatim(record.error))
                     return
                 raise RunAborted(self._text("engine.aborted_error", path=path, error=record.error))
             if record.state == "failed":
@@ -268,11 +267,18 @@ class Engine:
                 if policy == "abort":
                     raise RunAborted(self._text("engine.aborted_check", path=path))
                 if policy == "ask":
-                    why = record.error or record.note or self._text("engine.step_failed")
+                    why_said = (
+                        verbatim(record.error)
+                        if record.error
+                        else noted(record)
+                        if record.note
+                        else said("engine.step_failed")
+                    )
+                    why = render(why_said, self.lang)
                     prompt = self._text("engine.on_fail", step=self._title(occurrence), why=why)
                     choice = self._decide(occurrence, "on_fail", prompt, ("next", "retry", "abort"))
                     if choice == "retry":
-                        self.store.log(self.run_id, "retry", self._text("engine.retried", path=path, why=why), step_id)
+                        self._log("retry", said("engine.retried", path=path, why=why_said), step_id)
                         continue
                     if choice == "abort":
                         raise RunAborted(self._text("engine.aborted_fail", path=path, why=why))
@@ -292,17 +298,19 @@ class Engine:
         try:
             return run(occurrence, self.ctx)
         except Interrupted as interruption:
-            note = self._text("engine.pause_note" if interruption.reason == "pause" else "engine.abort_note")
-            return Outcome(StepRecord("aborted", note=note))
+            why = said("engine.pause_note" if interruption.reason == "pause" else "engine.abort_note")
+            note, note_said = said_in(why, self.lang)
+            return Outcome(StepRecord("aborted", note=note, note_said=note_said))
         except KeyboardInterrupt:
-            return Outcome(StepRecord("aborted", note=self._text("engine.ctrl_c")))
+            note, note_said = said_in(said("engine.ctrl_c"), self.lang)
+            return Outcome(StepRecord("aborted", note=note, note_said=note_said))
         except Stopped as stop:
             if KINDS[occurrence.step.kind].includes:
                 raise  # the included run recorded its own step as interrupted
             return Outcome(StepRecord("aborted", note=f"interrupted: {stop}"), stopped=stop)
         except OperatorAbort as gone:
-            note = self._text("engine.no_answer", detail=gone)
-            return Outcome(StepRecord("aborted", note=note), operator_gone=True)
+            note, note_said = said_in(said("engine.no_answer", detail=verbatim(str(gone))), self.lang)
+            return Outcome(StepRecord("aborted", note=note, note_said=note_said), operator_gone=True)
         except DriverError as error:
             events = [(e.direction, e.slope, e.angle_deg) for e in getattr(error, "events", ()) or ()]
             return Outcome(StepRecord("error", error=str(error), events=events))
@@ -314,24 +322,28 @@ class Engine:
         if request == "abort":
             raise RunAborted(self._text("engine.abort_note"))
         if request == "pause":
-            return self._after_interruption(index, occurrence, self._text("engine.pause_note"))
+            return self._after_interruption(index, occurrence, said("engine.pause_note"))
         return None
 
-    def _after_interruption(self, index: int, occurrence: Occurrence, note: str) -> str:
+    def _after_interruption(self, index: int, occurrence: Occurrence, why: Said) -> str:
         """Teardown, then the operator's word: repeat the step, skip it (with a reason), or abort."""
-        path = occurrence.path
-        self.store.log(self.run_id, "pause", self._text("engine.paused_log", path=path, note=note))
+        path, note = occurrence.path, render(why, self.lang)
+        self._log("pause", said("engine.paused_log", path=path, note=why))
         self.teardown()
         prompt = self._text("engine.paused", step=self._title(occurrence), note=note)
         choice = self._decide(occurrence, "paused", prompt, ("retry", "skip", "abort"))
         if choice == "abort":
             raise RunAborted(self._text("engine.aborted_after", path=path, note=note))
-        chosen = term("choice", choice, self.lang)
-        self.store.log(self.run_id, "resume", self._text("engine.chose", path=path, choice=chosen))
+        self._log("resume", said("engine.chose", path=path, choice=said_term("choice", choice)))
         self.reestablish_pending = True  # the teardown undid what the next steps rely on (SA1 at «a»)
         if choice == "skip":
-            self._skip(index, occurrence, note)
+            self._skip(index, occurrence, why)
         return choice
+
+    def _log(self, kind: str, what: Said, step_id: int | None = None) -> None:
+        """An entry of the run's log in the run's language, recorded with what it says."""
+        message, recorded_said = said_in(what, self.lang)
+        self.store.log(self.run_id, kind, message, step_id, recorded_said)
 
     def _text(self, key: str, **values: object) -> str:
         """A text of the catalogue in the run's language: what the engine asks and what it writes
@@ -343,11 +355,15 @@ class Engine:
         step = occurrence.step
         return step.title.get(self.lang) if step.title else occurrence.path
 
-    def _skip(self, index: int, occurrence: Occurrence, why: str) -> None:
+    def _skip(self, index: int, occurrence: Occurrence, why: Said) -> None:
         reason = self._decide(occurrence, "skip_reason", self._text("engine.skip_reason", step=self._title(occurrence)))
-        note = reason or why
+        because = operator_words(reason) if reason else why
+        note, note_said = said_in(because, self.lang)
+        entry, entry_said = said_in(said("engine.skipped", path=occurrence.path, reason=because), self.lang)
         self._record(
-            occurrence, now_iso(), StepRecord("skipped", note=note, log=[("skip", f"{occurrence.path}: {note}")])
+            occurrence,
+            now_iso(),
+            StepRecord("skipped", note=note, note_said=note_said, log=[("skip", entry, entry_said)]),
         )
         self.emit(
             StepFinished(
@@ -390,3 +406,8 @@ class Engine:
                 driver.make_safe()
             except (DriverError, OSError) as error:
                 self.store.log(self.run_id, "warning", f"teardown: {name}: {error}")
+
+
+def noted(record: StepRecord) -> Said:
+    """What a record's note says: as recorded (`drivers.texts.recorded`), else its text."""
+    return json.loads(record.note_said) if record.note_said else verbatim(record.note)

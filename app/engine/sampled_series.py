@@ -34,7 +34,7 @@ from drivers.protocols import (
     TriggeredVoltmeter,
     Voltmeter,
 )
-from drivers.texts import quantity, term, text
+from drivers.texts import Said, render, said, said_quantity, said_term, verbatim
 
 Sampling = Literal["clock", "triggered"]
 SAMPLINGS: tuple[Sampling, ...] = ("clock", "triggered")
@@ -56,6 +56,8 @@ class SampledSeries:
     fit: HarmonicResult | None = None
     problem: str | None = None
     """Why there is no fit, or what went wrong with the sampling voltmeter."""
+    problem_said: Said | None = None
+    """What ``problem`` says (`drivers.texts.said`): the step's note in either language."""
 
 
 @dataclass(frozen=True)
@@ -92,7 +94,7 @@ def run_sampled_series(
         assert isinstance(platform, SamplingPlatform)
         events = platform.run_series(turns, speed_dps, progress, on_event=on_event, sampling=triggered)
         sampled = SampledSeries(events, sampling, triggered.step_deg)
-        failure = triggered.error if triggered.error is not None else triggered.problem
+        failure: Said | None = verbatim(str(triggered.error)) if triggered.error is not None else triggered.problem_said
         paired = triggered.paired()
     else:
         clocked = SeriesSampler(voltmeter.read_volts)
@@ -105,30 +107,33 @@ def run_sampled_series(
         with clocked:
             events = platform.run_series(turns, speed_dps, report, on_event=on_event)
         sampled = SampledSeries(events, sampling)
-        failure, paired = clocked.error, clocked.paired()
+        failure = verbatim(str(clocked.error)) if clocked.error is not None else None
+        paired = clocked.paired()
     sampled.directions, sampled.angles_deg, sampled.volts = paired
     try:
         sampled.fit = harmonic_fit_arrays(*paired)
     except HarmonicFitError as error:
-        sampled.problem = harmonic_problem(error, lang)
+        sampled.problem_said = harmonic_problem(error)
     if failure is not None:
-        sampled.problem = text("harmonic.voltmeter_failed", lang, error=failure)
+        sampled.problem_said = said("harmonic.voltmeter_failed", error=failure)
+    if sampled.problem_said is not None:
+        sampled.problem = render(sampled.problem_said, lang)
     return sampled
 
 
-def harmonic_problem(error: HarmonicFitError, lang: str) -> str:
-    """Why the harmonic fit gave no εN, in ``lang``."""
+def harmonic_problem(error: HarmonicFitError) -> Said:
+    """Why the harmonic fit gave no εN (`drivers.texts.said`)."""
     if error.problem == "input":
-        return text("harmonic.failed", lang, detail=str(error))
+        return said("harmonic.failed", detail=verbatim(str(error)))
     values = {
-        key: term("direction", str(value), lang)
+        key: said_term("direction", str(value))
         if key == "direction"
-        else quantity(float(str(value)), "V", lang)
+        else said_quantity(float(str(value)), "V")
         if key.endswith("_v")
         else value
         for key, value in error.values.items()
     }
-    return text("harmonic.failed", lang, detail=text(f"harmonic.{error.problem}", lang, **values))
+    return said("harmonic.failed", detail=said(f"harmonic.{error.problem}", **values))
 
 
 def _triggered_sampler(

@@ -22,7 +22,7 @@ import math
 from app.engine.sampling import LEAD_FRACTION
 from drivers.errors import DriverError
 from drivers.protocols import Direction, TriggeredVoltmeter
-from drivers.texts import term, text
+from drivers.texts import Said, render, said, said_term
 
 
 class SamplingStepError(ValueError):
@@ -56,6 +56,8 @@ class TriggeredSampler:
         self.error: DriverError | None = None
         self.problem: str | None = None
         """A mismatch between pulses and readings (not an instrument error)."""
+        self.problem_said: Said | None = None
+        """What ``problem`` says (`drivers.texts.said`)."""
         self._armed: dict[Direction, tuple[int, float]] = {}
         self._readings: list[tuple[Direction, float, float]] = []
 
@@ -76,13 +78,13 @@ class TriggeredSampler:
             return
         count, target_deg = armed
         if len(pulse_angles_deg) < count:
-            self.problem = text(
+            self.problem_said = said(
                 "sampling.too_few_pulses",
-                self.lang,
                 pulses=len(pulse_angles_deg),
-                direction=term("direction", direction, self.lang),
+                direction=said_term("direction", direction),
                 count=count,
             )
+            self.problem = render(self.problem_said, self.lang)
             self._reset_voltmeter()
             return
         try:

@@ -27,6 +27,8 @@ class StepDeviation:
     state: str
     reason: str
     retried: bool
+    reason_said: str | None = None
+    """What the reason says, if it is the step's note recorded with its catalogue form (schema 9)."""
 
 
 @dataclass(frozen=True)
@@ -34,6 +36,7 @@ class Note:
     run_id: int
     path: str
     note: str
+    note_said: str | None = None
 
 
 @dataclass(frozen=True)
@@ -43,6 +46,7 @@ class LogEntry:
     kind: str
     path: str | None
     message: str
+    said: str | None = None
 
 
 @dataclass(frozen=True)
@@ -81,7 +85,7 @@ def deviations(runs: list[StageRun]) -> Deviations:
             reason = step["error"] or step["note"]
             if step["state"] == "passed":
                 if step["note"]:
-                    notes.append(Note(run.run_id, step["path"], step["note"]))
+                    notes.append(Note(run.run_id, step["path"], step["note"], step["note_said"]))
                 continue
             if step["state"] == "failed" and KINDS[step["kind"]].failure_is_result:
                 continue
@@ -93,10 +97,11 @@ def deviations(runs: list[StageRun]) -> Deviations:
                     step["state"],
                     reason,
                     step["attempt"] < last[step["path"]],
+                    None if step["error"] else step["note_said"],
                 )
             )
         log.extend(
-            LogEntry(run.run_id, entry["at"], entry["kind"], entry["step_path"], entry["message"])
+            LogEntry(run.run_id, entry["at"], entry["kind"], entry["step_path"], entry["message"], entry["said"])
             for entry in run.info["log"]
             if entry["kind"] in LOG_KINDS
         )

@@ -105,6 +105,7 @@ def environment(lang: str) -> jinja2.Environment:
     env.filters["when"] = when
     env.filters["unit"] = lambda unit: unit_symbol(unit, lang)
     env.filters["identity"] = lambda stored: texts.identity(stored, lang)
+    env.filters["said"] = lambda stored, stored_said: texts.rendered(stored, stored_said, lang)
     env.globals["inf"] = math.inf
     env.filters["svg"] = embed_svg
     return env

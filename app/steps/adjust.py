@@ -16,7 +16,7 @@ from app.procedures.model import Step
 from app.steps.kind import LIMITS, Checker, Context, LiveView, Outcome, Produced, Scope, StepKind, judge, limits
 from app.storage.store import Established, StepRecord, StoredState
 from drivers.protocols import Restorable
-from drivers.texts import term, text
+from drivers.texts import said, said_in, term
 from drivers.vocabulary import RESISTORS, VOLTMETERS
 
 TRIMS = "trims"
@@ -63,18 +63,20 @@ def run(occurrence: Occurrence, ctx: Context) -> Outcome:
         tries += 1
     measurement = judged.measurement(spec["name"], value, spec["unit"], low, high)
     if judged.verdict == "fail":
-        note = text("engine.not_trimmed", ctx.lang, tries=tries)
+        noted = said("engine.not_trimmed", tries=tries)
     elif judged.unknown_u:
-        note = text("decision.unknown_u", ctx.lang)
+        noted = said("decision.unknown_u")
     elif judged.verdict == "conditional":
-        note = text("decision.within_guard_band", ctx.lang, tries=tries)
+        noted = said("decision.within_guard_band", tries=tries)
     else:
-        note = ""
+        noted = None
+    note, note_said = said_in(noted, ctx.lang) if noted is not None else ("", "")
     record = StepRecord(
         "failed" if judged.verdict == "fail" else "passed",
         measurements=[measurement],
         readings={spec["instrument"]: readings},
         note=note,
+        note_said=note_said,
     )
     state: dict[str, Any] = {"resistor": resistor}
     if isinstance(trims, Restorable):

@@ -6,14 +6,15 @@ from app.engine.plan import Occurrence
 from app.procedures import fields as f
 from app.steps.kind import Context, Outcome, StepKind, text_of
 from app.storage.store import StepRecord
-from drivers.texts import text
+from drivers.texts import said, said_in
 
 
 def run(occurrence: Occurrence, ctx: Context) -> Outcome:
     prompt = text_of(occurrence.step.spec["text"], occurrence, ctx)
     if ctx.operator.confirm(prompt, key=f"instruction.{occurrence.step.id}"):
         return Outcome(StepRecord("passed"))
-    return Outcome(StepRecord("failed", note=text("engine.not_confirmed", ctx.lang)))
+    note, note_said = said_in(said("engine.not_confirmed"), ctx.lang)
+    return Outcome(StepRecord("failed", note=note, note_said=note_said))
 
 
 KIND = StepKind("instruction", {"text": f.text}, required=("text",), run=run)

@@ -10,7 +10,7 @@ from app.procedures import fields as f
 from app.procedures.model import Step
 from app.steps.kind import Checker, Context, Outcome, Scope, StepKind
 from app.storage.store import StepRecord
-from drivers.texts import term, text
+from drivers.texts import said, said_in, said_term, text
 
 
 def check(checker: Checker, step: Step, scope: Scope) -> None:
@@ -27,8 +27,8 @@ def run(occurrence: Occurrence, ctx: Context) -> Outcome:
         return Outcome(StepRecord("failed", error=str(refused)))
     if status == "aborted":
         raise RunAborted(text("engine.included_aborted", ctx.lang, path=occurrence.path))
-    ended = text("engine.included_ended", ctx.lang, status=term("status", status, ctx.lang))
-    return Outcome(StepRecord("passed" if status == "passed" else "failed", note=ended))
+    ended, ended_said = said_in(said("engine.included_ended", status=said_term("status", status)), ctx.lang)
+    return Outcome(StepRecord("passed" if status == "passed" else "failed", note=ended, note_said=ended_said))
 
 
 KIND = StepKind(

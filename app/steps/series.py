@@ -32,7 +32,7 @@ from app.procedures.model import Step
 from app.steps.kind import Checker, Context, LiveView, Outcome, Produced, Scope, StepKind
 from app.storage.store import StepRecord
 from drivers.protocols import ComparatorEvent, SeriesProgress
-from drivers.texts import text
+from drivers.texts import said, said_in
 from drivers.vocabulary import VOLTMETERS
 
 FIELDS = frozenset(
@@ -150,11 +150,12 @@ def run(occurrence: Occurrence, ctx: Context) -> Outcome:
         produced.update(amplitude_v=amplitude[1], amplitude_estimator=amplitude[0])
     units = {key: "deg" for key in produced if key.endswith("_deg") or key == ""}
     units.update({key: "V" for key in produced if key.endswith("_v")})
-    note = series.problem or ""
+    noted = [series.problem_said] if series.problem_said is not None else []
     if series.sampling is not None and amplitude is None:
-        missing = text("harmonic.no_amplitude", ctx.lang, gap=f"{COVERAGE_GAP_DEG:g}°")
-        note = f"{note}; {missing}" if note else missing
-    return Outcome(StepRecord("passed", events=rows, readings=readings, note=note), produced, units)
+        noted.append(said("harmonic.no_amplitude", gap=f"{COVERAGE_GAP_DEG:g}°"))
+    note, note_said = said_in(noted, ctx.lang) if noted else ("", "")
+    record = StepRecord("passed", events=rows, readings=readings, note=note, note_said=note_said)
+    return Outcome(record, produced, units)
 
 
 COVERAGE_GAP_DEG = 60.0

@@ -159,12 +159,12 @@ class JournaledStore(Store):
         )
         return superseded[0]
 
-    def log(self, run_id: int, kind: str, message: str, step_id: int | None = None) -> None:
+    def log(self, run_id: int, kind: str, message: str, step_id: int | None = None, said: str = "") -> None:
         self._journaled(
             "log",
             lambda _: run_id,
-            lambda: super(JournaledStore, self).log(run_id, kind, message, step_id),
-            {"run": run_id, "kind": kind, "message": message, "step": step_id},
+            lambda: super(JournaledStore, self).log(run_id, kind, message, step_id, said),
+            {"run": run_id, "kind": kind, "message": message, "step": step_id, "said": said},
         )
 
     def record_step(
@@ -242,8 +242,9 @@ def _step_record(data: dict[str, Any]) -> StepRecord:
         readings={channel: list(values) for channel, values in data["readings"].items()},
         events=[(e[0], e[1], e[2]) for e in data["events"]],
         calibrations=[Calibration(**c) for c in data["calibrations"]],
-        log=[(kind, message) for kind, message in data["log"]],
+        log=[(entry[0], entry[1], entry[2] if len(entry) > 2 else "") for entry in data["log"]],
         established=Established(**data["established"]) if data.get("established") else None,
+        note_said=data.get("note_said", ""),
     )
 
 
@@ -356,7 +357,8 @@ def _apply(ids: Ids, server: Store, operation: str, payload: dict[str, Any]) -> 
     elif operation == "restart_group":
         server.restart_group(run_id, payload["group"], payload["interrupted"])
     elif operation == "log":
-        server.log(run_id, payload["kind"], payload["message"], ids.server("record_step", payload["step"]))
+        step_id = ids.server("record_step", payload["step"])
+        server.log(run_id, payload["kind"], payload["message"], step_id, payload.get("said", ""))
     elif operation == "record_step":
         return server.record_step(
             run_id,

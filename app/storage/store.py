@@ -106,8 +106,11 @@ class StepRecord:
     readings: dict[str, Sequence[float]] = field(default_factory=dict)
     events: Sequence[tuple[str, str, float]] = ()
     calibrations: list[Calibration] = field(default_factory=list)
-    log: list[tuple[str, str]] = field(default_factory=list)
+    log: list[tuple[str, str, str]] = field(default_factory=list)
+    """(kind, message, what it says as `drivers.texts.recorded` keeps it, or "")."""
     established: Established | None = None
+    note_said: str = ""
+    """What the note says, as `drivers.texts.recorded` keeps it ("" for a note not from the catalogue)."""
 
 
 @dataclass(frozen=True)
@@ -388,11 +391,13 @@ class Store:
         finally:
             self.owners.release(run_id)
 
-    def log(self, run_id: int, kind: str, message: str, step_id: int | None = None) -> None:
+    def log(self, run_id: int, kind: str, message: str, step_id: int | None = None, said: str = "") -> None:
+        """An entry of the run's log; ``said``: what it says (`drivers.texts.recorded`), if it is the
+        catalogue's."""
         with self.write() as conn:
             conn.execute(
-                "INSERT INTO run_log (run_id, step_id, kind, message, at) VALUES (?, ?, ?, ?, ?)",
-                (run_id, step_id, kind, message, self.clock()),
+                "INSERT INTO run_log (run_id, step_id, kind, message, at, said) VALUES (?, ?, ?, ?, ?, ?)",
+                (run_id, step_id, kind, message, self.clock(), said or None),
             )
 
     def run_status(self, row: Row) -> str:
@@ -444,9 +449,20 @@ class Store:
         with self.write() as conn:
             step_id = inserted(
                 conn,
-                "INSERT INTO steps (run_id, path, kind, attempt, state, started, finished, note, error) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                (run_id, path, kind, attempt, record.state, started, self.clock(), record.note, record.error),
+                "INSERT INTO steps (run_id, path, kind, attempt, state, started, finished, note, error, note_said) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                (
+                    run_id,
+                    path,
+                    kind,
+                    attempt,
+                    record.state,
+                    started,
+                    self.clock(),
+                    record.note,
+                    record.error,
+                    record.note_said or None,
+                ),
             )
             if record.measurements:
                 conn.executemany(
@@ -492,8 +508,11 @@ class Store:
                 )
             if record.log:
                 conn.executemany(
-                    "INSERT INTO run_log (run_id, step_id, kind, message, at) VALUES (?, ?, ?, ?, ?)",
-                    [(run_id, step_id, kind, message, self.clock()) for kind, message in record.log],
+                    "INSERT INTO run_log (run_id, step_id, kind, message, at, said) VALUES (?, ?, ?, ?, ?, ?)",
+                    [
+                        (run_id, step_id, kind, message, self.clock(), said or None)
+                        for kind, message, said in record.log
+                    ],
                 )
             if record.established is not None:
                 state = record.established
@@ -666,7 +685,7 @@ class Store:
         steps = [
             dict(r)
             for r in self.conn.execute(
-                "SELECT id, path, kind, attempt, state, started, finished, note, error, superseded_by FROM steps "
+                "SELECT id, path, kind, attempt, state, started, finished, note, note_said, error, superseded_by FROM steps "
                 "WHERE run_id = ? ORDER BY id",
                 (run_id,),
             )
@@ -693,7 +712,8 @@ class Store:
         log = [
             dict(r)
             for r in self.conn.execute(
-                "SELECT l.kind, l.message, l.at, s.path AS step_path FROM run_log l LEFT JOIN steps s ON s.id = l.step_id "
+                "SELECT l.kind, l.message, l.said, l.at, s.path AS step_path FROM run_log l "
+                "LEFT JOIN steps s ON s.id = l.step_id "
                 "WHERE l.run_id = ? ORDER BY l.id",
                 (run_id,),
             )

@@ -15,6 +15,7 @@ from drivers.manual import (
 )
 from drivers.operator import OperatorAbort, ScriptedOperator
 from drivers.protocols import Closable, Identified
+from drivers.texts import render
 
 
 def test_gyrocompass_reads_the_azimuth_in_dms_and_reasks_out_of_range() -> None:
@@ -206,7 +207,8 @@ def test_a_far_reading_the_operator_confirms_is_kept_as_a_deviation() -> None:
     operator = ScriptedOperator(["нет", "359", "да", "0 30", "0"], lang="ru")
     position = ManualStand("stand", operator, lang="ru").set_position(1.0, 0.0, 0.0)
     assert position.psi_deg == 359.0 and position.theta_deg == 0.5
-    assert position.remarks == (
+    assert [render(remark, "ru") for remark in position.remarks] == [
         "Ψ: отсчёт по нониусу 359° 0′ 0″ отличается от заданного 1° 0′ 0″ на -2° 0′ 0″ (больше 0° 15′ 0″); "
         "оператор подтвердил отсчёт",
-    )
+    ]
+    assert render(position.remarks[0], "en").startswith("Ψ: the vernier reading 359° 0′ 0″")

@@ -5,11 +5,13 @@ from __future__ import annotations
 
 import re
 import shutil
+import sqlite3
 import subprocess
 
 import pytest
 from pypdf import PdfReader
 from reports.conftest import ISSUED, Rendered
+from support.sim_campaign import copy_db
 
 from app.cli.main import main
 from app.reports import write_protocols
@@ -55,10 +57,7 @@ def test_what_a_reader_reads_in_either_language(rendered: Rendered) -> None:
         assert "НПО НПО" not in text and "NPO NPO" not in text
     assert "maquette" not in en and "engineering model" in en
     assert "rate sensor (ДУС)" in en and "voltmeter X (ЦВX)" in en
-    # the notes are the record's, in the run's language (this campaign ran in Russian)
     bare = en.replace("(ДУС)", "").replace("sensor, ДУС", "")
-    for note in ("вольтметр, снимавший сигнал ДУС", "амплитуда ДУС не определена"):
-        bare = bare.replace(note, "")
     assert not [bare[m.start() - 60 : m.end() + 20] for m in re.finditer(r"(?<![(\w])ДУС(?! signal)", bare)]
     assert "10 V range" not in ru and "предел 10 В, на 1 год" in ru
 
@@ -165,3 +164,28 @@ def test_the_instruments_identities_read_in_the_protocols_language(rendered: Ren
     assert "simulator: optical dividing head, s/n SIM-HEAD" in html["en"]
     assert "simulator: rate sensor (ДУС) signal conditions" in html["en"] and "NPO-SIM platform drive v1" in html["en"]
     assert "manual: gyrocompass (1Г17), s/n SIM-1G17" in html["en"]
+
+
+def test_the_records_notes_and_warnings_in_the_protocols_language(rendered: Rendered, tmp_path) -> None:
+    """The campaign ran in Russian: its notes and warnings, recorded with their catalogue keys, read
+    in English in the English protocol; the operator's reason for a skip stays as typed, marked as
+    theirs, in both. A record made before the keys (schema 8) prints as stored."""
+    ru, en = (pdftotext(rendered.paths[(lang, "pdf")]) for lang in ("ru", "en"))
+    for russian in ("вольтметр, снимавший сигнал ДУС", "амплитуда ДУС не определена", "срок поверки истёк"):
+        assert russian not in en and russian in ru
+    assert "the sampling voltmeter failed: voltmeter_y on" in en
+    assert "no rate sensor (ДУС) amplitude" in en
+    assert "quadrant: its calibration was due on 2020-10-31 and has passed" in en
+    assert "“вольтметр Y перегружен, отсчёт не взят” (the operator's words)" in en
+    assert "«вольтметр Y перегружен, отсчёт не взят» (слова оператора)" in ru
+    db = copy_db(rendered.db, tmp_path / "before-keys.sqlite")
+    with sqlite3.connect(db) as conn:
+        conn.execute("UPDATE steps SET note_said = NULL")
+        conn.execute("UPDATE run_log SET said = NULL")
+    with Store(db) as store:
+        paths = write_protocols(
+            store, [rendered.ids["campaign"]], tmp_path / "out", today=ISSUED, langs=("en",), formats=("html",)
+        )
+    old = " ".join(next(p for p in paths if p.suffix == ".html").read_text(encoding="utf-8").split())
+    assert "вольтметр, снимавший сигнал ДУС, отказал" in old and "срок поверки истёк 2020-10-31" in old
+    assert "вольтметр Y перегружен, отсчёт не взят" in old and "(the operator's words)" not in old
