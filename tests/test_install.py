@@ -6,7 +6,10 @@ protocols and the history (the protocol `npo report` gives is the demo's, byte f
 
 One install, offline: the new environment sees the project's .venv for the dependencies and the
 build backend, and the package is built from a copy of the files git tracks (nothing left over in
-the work tree can stand in for a missing package-data entry)."""
+the work tree can stand in for a missing package-data entry).
+
+And, quickly, on every run: the build backend prints no deprecation banner of our own making while it
+reads the project's metadata (``project.license`` an SPDX string, not a table)."""
 
 from __future__ import annotations
 
@@ -90,3 +93,34 @@ def test_the_installed_package_runs_the_demo_and_reports_from_any_folder(tmp_pat
     for suffix in ("ru.pdf", "en.pdf", "ru.html", "en.html"):
         again, demo_file = (elsewhere / folder / f"NPO-2026-0001.{suffix}" for folder in ("protocols", "demo-output"))
         assert again.read_bytes() == demo_file.read_bytes(), f"npo report gave another {suffix} than the demo's"
+
+
+BANNER = re.compile(r"deprecat|\*{20,}", re.IGNORECASE)
+"""What setuptools prints when a project uses what it deprecates: a warning framed in asterisks."""
+
+
+def metadata_build_output(pyproject: str, folder: Path) -> str:
+    """What the build backend prints preparing the package's metadata from ``pyproject`` (where it
+    reads ``[project]`` and warns of what it deprecates), with the project's own setuptools."""
+    for package in ("app", "drivers"):
+        (folder / package).mkdir(parents=True)
+        (folder / package / "__init__.py").write_text("", encoding="utf-8")
+    (folder / "pyproject.toml").write_text(pyproject, encoding="utf-8")
+    shutil.copy2(ROOT / "README.md", folder / "README.md")
+    (folder / "out").mkdir()
+    hook = "from setuptools import build_meta; build_meta.prepare_metadata_for_build_wheel('out')"
+    done = subprocess.run(
+        [sys.executable, "-W", "default", "-c", hook], cwd=folder, capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
+    return done.stdout + done.stderr
+
+
+def test_the_build_prints_no_deprecation_banner_of_our_own(tmp_path: Path) -> None:
+    pyproject = (ROOT / "pyproject.toml").read_text(encoding="utf-8")
+    printed = metadata_build_output(pyproject, tmp_path / "project")
+    assert not BANNER.search(printed), printed
+    # the check sees a banner when there is one: the license as a TOML table, as it was
+    table = pyproject.replace('license = "MIT"', 'license = {text = "MIT"}')
+    assert table != pyproject
+    assert BANNER.search(metadata_build_output(table, tmp_path / "as-before"))
