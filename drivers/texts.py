@@ -619,6 +619,27 @@ TEXTS: dict[str, dict[str, str]] = {
     },
     "terminal.series_left": {"ru": ", осталось {seconds}", "en": ", {seconds} to go"},
     "terminal.finished": {"ru": "прогон {run_id}: {status}", "en": "run {run_id}: {status}"},
+    # what `npo run` and `npo resume` say before and after the run (app.cli.run), in the run's language
+    "terminal.started": {
+        "ru": "прогон {run_id} начат: {procedure} {version}, прибор {device}",
+        "en": "run {run_id} started: {procedure} {version} on device {device}",
+    },
+    "terminal.resumed": {
+        "ru": "прогон {run_id} возобновлён: {procedure} {version}",
+        "en": "run {run_id} resumed: {procedure} {version}",
+    },
+    "terminal.summary": {
+        "ru": "прогон {run_id} ({procedure} {version}, прибор {device}): {status}",
+        "en": "run {run_id} ({procedure} {version}, device {device}): {status}",
+    },
+    "terminal.steps": {"ru": "  шаги ({counts})", "en": "  steps ({counts})"},
+    "terminal.not_passed": {"ru": "  не пройдены: {paths}", "en": "  not passed: {paths}"},
+    "terminal.results": {"ru": "  результаты: {db} ({command})", "en": "  results: {db} ({command})"},
+    "terminal.on_server": {"ru": "  на сервере {server}: прогон {run}", "en": "  on the server {server}: run {run}"},
+    "terminal.held": {
+        "ru": "  ещё не на сервере {server}: хранится в журнале ({command})",
+        "en": "  not yet on the server {server}: held in the journal ({command})",
+    },
     # the demo's summary (app.cli.demo)
     # what the demo and npo report issued (app.reports.issuing)
     "issued.what": {

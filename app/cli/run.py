@@ -34,7 +34,7 @@ from app.storage.connection import is_server, shown
 from app.storage.journal import JournaledStore, lab_station_id, station_store
 from app.storage.store import Store, count_states
 from drivers.operator import TerminalOperator
-from drivers.texts import limits, number, quantity, text
+from drivers.texts import limits, number, quantity, term, text
 
 
 def _add_bench(parser: argparse.ArgumentParser, required: bool) -> None:
@@ -161,25 +161,41 @@ def progress_of(args: argparse.Namespace, bench: Bench) -> TerminalProgress:
 
 
 def _summary(store: Store, run_id: int) -> None:
+    """What the run came to, in its language."""
     info = store.show_run(run_id)
+    lang = info["lang"]
     final = store.final_states(run_id)
     counts = count_states(final.values())
-    print(f"run {run_id} ({info['procedure']} {info['procedure_version']}, device {info['device']}): {info['status']}")
-    print("  steps: " + ", ".join(f"{n} {state}" for state, n in sorted(counts.items())))
+    status = term("status", info["status"], lang)
+    print(
+        text(
+            "terminal.summary",
+            lang,
+            run_id=run_id,
+            procedure=info["procedure"],
+            version=info["procedure_version"],
+            device=info["device"],
+            status=status,
+        )
+    )
+    shown_counts = ", ".join(f"{term('status', state, lang)}: {n}" for state, n in sorted(counts.items()))
+    print(text("terminal.steps", lang, counts=shown_counts))
     failed = [path for path, state in final.items() if state in ("failed", "error")]
     if failed:
-        print("  not passed: " + ", ".join(failed[:10]) + (" …" if len(failed) > 10 else ""))
+        print(text("terminal.not_passed", lang, paths=", ".join(failed[:10]) + (" …" if len(failed) > 10 else "")))
     conditional = [m["step_path"] for m in info["measurements"] if m["verdict"] == "conditional"]
     if conditional:
         listed = ", ".join(conditional[:10]) + (" …" if len(conditional) > 10 else "")
-        print("  " + text("summary.conditional", info["lang"], count=len(conditional), steps=listed))
-    print(f"  results: {shown(store.path)} (npo runs show {run_id} --db {shown(store.path)})")
+        print("  " + text("summary.conditional", lang, count=len(conditional), steps=listed))
+    db = shown(store.path)
+    print(text("terminal.results", lang, db=db, command=f"npo runs show {run_id} --db {db}"))
     if isinstance(store, JournaledStore):
         on_server = store.server_run_id(run_id)
+        server = shown(store.server)
         print(
-            f"  on the server {shown(store.server)}: run {on_server}"
+            text("terminal.on_server", lang, server=server, run=on_server)
             if on_server is not None
-            else f"  not yet on the server {shown(store.server)}: held in the journal (npo sync)"
+            else text("terminal.held", lang, server=server, command="npo sync")
         )
 
 
@@ -211,7 +227,8 @@ def _run(args: argparse.Namespace) -> int:
             store, bench, listener=progress_of(args, bench), calibration_override=args.calibration_override
         )
         run_id = session.start(procedure, args.device, args.operator, overrides)
-        print(f"run {run_id} started: {procedure.id} {procedure.version} on device {args.device}")
+        shown_start = {"procedure": procedure.id, "version": procedure.version, "device": args.device}
+        print(text("terminal.started", bench.lang, run_id=run_id, **shown_start))
         result = session.run(procedure, run_id)
         _summary(store, run_id)
     return _exit_status(result.status)
@@ -223,7 +240,15 @@ def _resume(args: argparse.Namespace) -> int:
         with bench_for(args, procedure) as bench:
             session = Session(store, bench, listener=progress_of(args, bench))
             procedure = session.resume(args.run_id)
-            print(f"run {args.run_id} resumed: {procedure.id} {procedure.version}")
+            print(
+                text(
+                    "terminal.resumed",
+                    bench.lang,
+                    run_id=args.run_id,
+                    procedure=procedure.id,
+                    version=procedure.version,
+                )
+            )
             result = session.run(procedure, args.run_id)
             _summary(store, args.run_id)
     return _exit_status(result.status)

@@ -82,6 +82,16 @@ def test_a_database_accepts_a_procedure_in_the_other_language(two_languages) -> 
         assert [row[0] for row in db.execute("SELECT lang FROM runs ORDER BY id")] == ["en", "ru"]
 
 
+def test_npo_run_says_its_start_and_its_end_in_the_runs_language(two_languages) -> None:
+    _, (english, russian) = two_languages
+    assert "run 1 started: stage3_kpa5 1.0 on device SN-001" in english.stdout
+    assert "run 1 (stage3_kpa5 1.0, device SN-001): passed" in english.stdout
+    assert "прогон 2 начат: stage3_kpa5 1.0, прибор SN-001" in russian.stdout
+    assert "прогон 2 (stage3_kpa5 1.0, прибор SN-001): пройден" in russian.stdout
+    assert "  шаги (пройден: 13)" in russian.stdout and "  результаты: npo.sqlite (npo runs show 2" in russian.stdout
+    assert not re.search(r"\b(?:run|started|device|passed|steps|results)\b", russian.stdout), russian.stdout
+
+
 def test_the_default_language_is_russian_and_npo_sim_agrees(two_languages, tmp_path: Path) -> None:
     folder, _ = two_languages
     shown = json.loads(npo("runs", "show", "2", "--db", "npo.sqlite", "--json", cwd=folder).stdout)

@@ -144,7 +144,18 @@ def test_npo_run_to_a_server_goes_through_the_journal(
     postgres: Cluster, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     url = postgres.new_database()
-    base = ["run", "stage1_calibration", "--sim", "--operator-sim", "--device", "SN-D", "--operator", "Petrov"]
+    base = [
+        "run",
+        "stage1_calibration",
+        "--sim",
+        "--operator-sim",
+        "--device",
+        "SN-D",
+        "--operator",
+        "Petrov",
+        "--lang",
+        "en",
+    ]
     assert main([*base, "--db", url, "--quiet"]) == 2
     assert "needs a name: station_id: in its station file, or --station-id NAME" in capsys.readouterr().err
     journal = tmp_path / "bench-d.sqlite"
