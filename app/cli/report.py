@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from app.cli.arguments import add_db, existing_database
+from app.cli.arguments import add_db, existing_database, run_language
 from app.errors import NpoError
 from app.storage.store import Store
 
@@ -101,6 +101,7 @@ def _report(args: argparse.Namespace) -> int:
         issued = issue_protocols(
             store, args.run_ids, args.out, langs, formats, study=study, signer=signer, issued_by=args.by
         )
+        terminal = args.lang[0] if args.lang else run_language(None)  # the first protocol's, else the default
         for item in issued:
-            print(item.describe())
+            print(item.describe(terminal))
     return 0
