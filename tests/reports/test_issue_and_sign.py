@@ -283,7 +283,7 @@ def test_without_a_key_the_protocol_is_issued_unsigned_and_says_so(
         == 0
     )
     out = capsys.readouterr().out
-    assert out.count("UNSIGNED: no signing key was configured at its issue") == 2
+    assert out.count("НЕ ПОДПИСАН: при выпуске ключ подписи не был задан") == 2, "said in the protocols' language"
     html = tmp_path / "NPO-2026-0001.ru.html"
     assert "Не подписан электронной подписью" in html.read_text(encoding="utf-8")
     assert not Path(f"{html}.p7s").exists()

@@ -221,7 +221,8 @@ def test_an_abort_in_a_series_stops_the_platform_and_sets_sa1_to_a(console: Serv
     page.click("#answer-yes")
     page.wait_for_selector("#series")
     page.wait_for_function("() => Number(document.querySelector('#trip-count').innerText) >= 6")
-    assert "positions[1].series" in page.inner_text("#panel-status")
+    progress = page.inner_text("#panel-status")
+    assert "positions[1].series" in progress and not re.search(r"\wpositions\[1\]\.series", progress), progress
     shoot(page, "series")
     station = parse_station(Store(console.db).run_row(run_id)["station_text"], "stored station")
     sa1 = open_instrument(station.instruments["sa1"], NoPrompts(), "en")
