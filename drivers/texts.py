@@ -835,7 +835,7 @@ def recorded(what: Said | list[Said]) -> str:
 
 def rendered(stored_text: str, stored_said: str | None, lang: str) -> str:
     """A recorded note or log entry in ``lang``, the operator's words marked; as stored where it
-    was recorded without its catalogue form (before schema 9), or with one this catalogue no longer
+    was recorded without its catalogue form (before schema 10), or with one this catalogue no longer
     has."""
     if not stored_said:
         return stored_text

@@ -28,7 +28,7 @@ class StepDeviation:
     reason: str
     retried: bool
     reason_said: str | None = None
-    """What the reason says, if it is the step's note recorded with its catalogue form (schema 9)."""
+    """What the reason says, if it is the step's note recorded with its catalogue form (schema 10)."""
 
 
 @dataclass(frozen=True)

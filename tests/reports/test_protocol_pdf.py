@@ -169,7 +169,7 @@ def test_the_instruments_identities_read_in_the_protocols_language(rendered: Ren
 def test_the_records_notes_and_warnings_in_the_protocols_language(rendered: Rendered, tmp_path) -> None:
     """The campaign ran in Russian: its notes and warnings, recorded with their catalogue keys, read
     in English in the English protocol; the operator's reason for a skip stays as typed, marked as
-    theirs, in both. A record made before the keys (schema 8) prints as stored."""
+    theirs, in both. A record made before the keys (schema 9) prints as stored."""
     ru, en = (pdftotext(rendered.paths[(lang, "pdf")]) for lang in ("ru", "en"))
     for russian in ("вольтметр, снимавший сигнал ДУС", "амплитуда ДУС не определена", "срок поверки истёк"):
         assert russian not in en and russian in ru
