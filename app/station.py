@@ -164,6 +164,10 @@ class Site:
     calibration_validity_days: float | None = None
     """How old the device's stage-1 calibration may be for a run that takes it (app.calibration_chain);
     None: no limit of age."""
+    latitude_half_width_deg: float | None = None
+    """φ0 is known within ± this (a rectangular half-width for the budgets of Ψ): the site's
+    ``latitude_half_width_deg``, else half a unit of the last digit ``latitude_deg`` is written to
+    (GUM F.2.2.1: 55.75 is known to ±0.005°); None for a site not read from a file."""
 
 
 @dataclass(frozen=True)
@@ -264,7 +268,16 @@ def _site(node: yaml.Node, reader: f.Reader) -> Site | None:
         reader.bad(node, f"'site' must be a mapping, found {kind_name(node)}")
         return None
     raw = dict(items(node, reader.source, reader.problems))
-    allowed = {"name", "latitude_deg", "height_m", "gravity", "lang", "drift_limits", "calibration_validity_days"}
+    allowed = {
+        "name",
+        "latitude_deg",
+        "latitude_half_width_deg",
+        "height_m",
+        "gravity",
+        "lang",
+        "drift_limits",
+        "calibration_validity_days",
+    }
     for key, value in raw.items():
         if key not in allowed:
             reader.bad(value, f"unknown site key '{key}'; allowed: {', '.join(sorted(allowed))}")
@@ -293,6 +306,12 @@ def _site(node: yaml.Node, reader: f.Reader) -> Site | None:
                 raw["calibration_validity_days"], f"calibration_validity_days must be positive, not {validity:g}"
             )
             validity = None
+    half_width = _written_half_width(raw["latitude_deg"])
+    if "latitude_half_width_deg" in raw:
+        half_width = _number(raw["latitude_half_width_deg"], reader, "latitude_half_width_deg")
+        if half_width is not None and not half_width >= 0:
+            reader.bad(raw["latitude_half_width_deg"], f"latitude_half_width_deg must be ≥ 0, not {half_width:g}")
+            half_width = None
     if latitude is None or height is None:
         return None
     if isinstance(gravity, (int, float)) and not isinstance(gravity, bool):
@@ -305,7 +324,16 @@ def _site(node: yaml.Node, reader: f.Reader) -> Site | None:
     else:
         reader.bad(raw.get("gravity", node), f"gravity is seed, wgs84 or a value in m/s², not {gravity!r}")
         return None
-    return Site(str(name), latitude, height, model, g, lang, drift, validity)
+    return Site(str(name), latitude, height, model, g, lang, drift, validity, half_width)
+
+
+def _written_half_width(node: yaml.Node) -> float | None:
+    """Half a unit of the last digit of a number as the file writes it: 55.75 → 0.005, 56 → 0.5."""
+    text = node.value.strip().lower() if isinstance(node, yaml.ScalarNode) else ""
+    match = re.fullmatch(r"[+-]?\d+(?:\.(\d*))?", text)
+    if match is None:
+        return None
+    return 0.5 * 10.0 ** -len(match.group(1) or "")
 
 
 def _option(node: yaml.Node, kind: type | tuple[type, ...], reader: f.Reader, what: str) -> Any:

@@ -116,22 +116,42 @@ def eps_n_noise_model(fit: HarmonicResult, pairs_per_direction: int) -> NoiseMod
     """The comparator's εN uncertainty from the series' noise model, σ̂/(Â·√(4n)) (comparator_std_deg).
 
     σ̂² pools the two directions' residual variances, Σ RSS / Σ (N_d − 3), on ν_σ = Σ (N_d − 3)
-    degrees of freedom, so its relative standard uncertainty is about 1/√(2ν_σ); Â's is u(Â)/Â
-    (u(Â)² the mean of the two fits' variances, halved). The two add in quadrature into Δu/u, and GUM
-    G.4.2 gives ν ≈ ½·(Δu/u)⁻². Hundreds of samples give ν in the hundreds where two εN pairs give
-    ν = 1. The model assumes what comparator_std_deg does: white noise, trips that err independently.
+    degrees of freedom; Â is the mean of the two fits' amplitudes, u(Â)² the mean of their
+    variances, halved (noise_model_from_figures does the rest).
     """
-    if pairs_per_direction < 1:
-        raise ValueError(f"pairs per direction must be at least 1, not {pairs_per_direction}")
     directions = (fit.fwd, fit.rev)
     noise_dof = sum(d.n_samples - 3 for d in directions)
     rss = sum(d.noise_v**2 * (d.n_samples - 3) for d in directions)
-    noise_v = math.sqrt(rss / noise_dof)
-    amplitude_v = (fit.fwd.amplitude_v + fit.rev.amplitude_v) / 2.0
-    u_amplitude_v = math.hypot(fit.fwd.u_amplitude_v, fit.rev.u_amplitude_v) / 2.0
+    return noise_model_from_figures(
+        math.sqrt(rss / noise_dof),
+        noise_dof,
+        (fit.fwd.amplitude_v + fit.rev.amplitude_v) / 2.0,
+        pairs_per_direction,
+        math.hypot(fit.fwd.u_amplitude_v, fit.rev.u_amplitude_v) / 2.0,
+    )
+
+
+def noise_model_from_figures(
+    noise_v: float, noise_dof: float, amplitude_v: float, pairs_per_direction: int, u_amplitude_v: float = 0.0
+) -> NoiseModelEstimate:
+    """σ̂/(Â·√(4n)) from a noise σ̂ estimated on ``noise_dof`` degrees of freedom and an amplitude Â
+    known to ``u_amplitude_v`` (the figures a series stores, where the fit itself is not kept).
+
+    σ̂'s relative standard uncertainty is about 1/√(2ν_σ), Â's u(Â)/Â; the two add in quadrature
+    into Δu/u, and GUM G.4.2 gives ν ≈ ½·(Δu/u)⁻². Hundreds of samples give ν in the hundreds where
+    two εN pairs give ν = 1. The model assumes what comparator_std_deg does: white noise, trips that
+    err independently.
+    """
+    if pairs_per_direction < 1:
+        raise ValueError(f"pairs per direction must be at least 1, not {pairs_per_direction}")
+    if not (math.isfinite(noise_dof) and noise_dof >= 1.0):
+        raise ValueError(f"the noise's degrees of freedom {noise_dof} must be at least 1")
+    if not (math.isfinite(u_amplitude_v) and u_amplitude_v >= 0.0):
+        raise ValueError(f"the amplitude's uncertainty {u_amplitude_v} V must be a non-negative number")
+    u_deg = comparator_std_deg(noise_v, amplitude_v, pairs_per_direction)
     relative_sq = 1.0 / (2.0 * noise_dof) + (u_amplitude_v / amplitude_v) ** 2
     return NoiseModelEstimate(
-        u_deg=comparator_std_deg(noise_v, amplitude_v, pairs_per_direction),
+        u_deg=u_deg,
         dof=0.5 / relative_sq,
         noise_v=noise_v,
         amplitude_v=amplitude_v,

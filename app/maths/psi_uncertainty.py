@@ -82,7 +82,12 @@ def _rows(inputs: PsiInputs, c: Sensitivities) -> list[Contribution]:
         ("axis_tilt_x", inputs.axis_tilt, c.axis_tilt_x),
         ("axis_tilt_y", inputs.axis_tilt, c.axis_tilt_y),
     ]
-    rows = [dataclasses.replace(row, name=name, sensitivity=s) for name, row, s in roles if row is not None]
+    # a row keeps a name that says more than its role (eps_n_harmonic: which evaluation of εN)
+    rows = [
+        dataclasses.replace(row, name=row.name if row.name.startswith(role) else role, sensitivity=s)
+        for role, row, s in roles
+        if row is not None
+    ]
     return rows + list(inputs.extra)
 
 

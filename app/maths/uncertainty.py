@@ -18,6 +18,7 @@ arc-minute figures beside them.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass
@@ -49,7 +50,11 @@ def coverage_factor(dof: float, coverage: float = COVERAGE_PROBABILITY) -> float
     """
     if math.isnan(dof) or dof < 1.0:
         raise ValueError(f"degrees of freedom {dof} must be at least 1")
-    return student.quantile(coverage, dof if math.isinf(dof) else float(math.floor(dof)))
+    return _quantile(coverage, dof if math.isinf(dof) else float(math.floor(dof)))
+
+
+# a protocol asks for a few hundred factors of a few dozen whole ν; each costs the continued fraction
+_quantile = functools.lru_cache(maxsize=1024)(student.quantile)
 
 
 @dataclass(frozen=True)

@@ -9,24 +9,31 @@ is None, and the protocol prints "—" rather than a number it cannot stand behi
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
+from app.maths.angles import wrap_180
+from app.maths.attitude import AttitudeError
+from app.maths.bounds import noise_model_from_figures
+from app.maths.monte_carlo import Validation
+from app.maths.psi_uncertainty import PsiBudget, PsiInputs, PsiMonteCarlo, psi_budget, psi_monte_carlo, validate_psi
 from app.maths.uncertainty import (
     HP34401A_10V_1YEAR,
     STAND_VERNIER_ARCMIN,
-    AccelerometerReadings,
-    AngleName,
     Budget,
     Contribution,
     VoltmeterSpec,
     budget_for_stage2_azimuth,
-    budget_for_stage3_angle,
+    combine,
     tilt_sensitivities,
     type_a,
+    type_b,
 )
+from app.procedures.model import Ref
+from app.reports.runs import StageRun
 from app.station import Station
 
 COVERAGE: Literal["student"] = "student"
@@ -44,22 +51,27 @@ class StationInputs:
     voltmeter: VoltmeterSpec = HP34401A_10V_1YEAR
     gyro_distribution: Literal["rectangular", "normal"] = "rectangular"
     """How the gyrocompass's certificate states ``gyro_accuracy_arcsec`` (``accuracy_distribution``)."""
+    horizontal_arcsec: float | None = None
+    """The dividing head's accuracy: how well stage 1 set an axis horizontal for its zero."""
 
     @classmethod
     def of(cls, station: Station | None) -> StationInputs:
-        gyro = stand = None
+        gyro = stand = head = None
         if station is not None:
             gyro = station.instruments.get("gyrocompass")
             stand = station.instruments.get("stand")
+            head = station.instruments.get("dividing_head")
         accuracy = gyro.options.get("accuracy_arcsec") if gyro is not None else None
         psi = stand.options.get("psi_resolution_arcmin") if stand is not None else None
         tilt = stand.options.get("tilt_resolution_arcmin") if stand is not None else None
         distribution = gyro.options.get("accuracy_distribution") if gyro is not None else None
+        horizontal = head.options.get("accuracy_arcsec") if head is not None else None
         return cls(
             None if accuracy is None else float(accuracy),
             STAND_VERNIER_ARCMIN["psi"] if psi is None else float(psi),
             STAND_VERNIER_ARCMIN["theta"] if tilt is None else float(tilt),
             gyro_distribution="normal" if distribution == "normal" else "rectangular",
+            horizontal_arcsec=None if horizontal is None else float(horizontal),
         )
 
 
@@ -72,59 +84,364 @@ class Reading:
     n: int
 
 
-def _reading_terms(angle: AngleName, x: Reading, y: Reading, k_a: float, g: float) -> list[Contribution]:
-    """The readings' own dispersion (type A, the mean of n) carried into Θ or Φ."""
-    partials = tilt_sensitivities(x.mean_v / k_a, y.mean_v / k_a, g)
-    per_volt = math.degrees(1.0) / k_a
-    channels = [("readings_x", x, partials.dtheta_dax if angle == "theta" else partials.dphi_dax)]
+def stage1_dof(run: StageRun, calibration_step: str) -> float:
+    """ν of the standard uncertainties a stage-1 calibration step stored: its zero's u is the
+    ``reading_u_v`` it took, the u of the mean of a measure step's n readings (ν = n − 1), and its
+    scale's u is made of that same s, so has the same ν. Infinite (the caller says so) where the step
+    or the readings' n cannot be found."""
+    if run.procedure is None:
+        return math.inf
+    step = next((s for s in run.procedure.walk() if s.id == calibration_step.rsplit(".", 1)[-1]), None)
+    reference = step.spec.get("inputs", {}).get("reading_u_v") if step is not None else None
+    if not isinstance(reference, Ref) or reference.field != "u":
+        return math.inf
+    for values in run.measured.values():
+        row = values.get(f"{reference.name}.n")
+        if row is not None and row["value"] is not None and row["value"] >= 2:
+            return float(row["value"]) - 1.0
+    return math.inf
+
+
+@dataclass(frozen=True)
+class AccelerometerCalibration:
+    """One accelerometer's stage-1 calibration as stage 3 converted its voltage with, a = (U − zero)/K_a,
+    with the standard uncertainties stage 1 stored and their degrees of freedom (`stage1_dof`); None
+    where the run took a nominal value, which then carries no term."""
+
+    zero_v: float
+    scale_v_per_ms2: float
+    zero_u_v: float | None = None
+    scale_u_v_per_ms2: float | None = None
+    dof: float = math.inf
+
+
+def tilt_terms(
+    angle: Literal["theta", "phi"],
+    x: Reading,
+    y: Reading,
+    calibration_x: AccelerometerCalibration,
+    calibration_y: AccelerometerCalibration,
+    g_ms2: float,
+    voltmeter: VoltmeterSpec = HP34401A_10V_1YEAR,
+) -> list[Contribution]:
+    """The inputs of a computed Θ or Φ: per accelerometer channel it depends on, the voltmeter's
+    accuracy (type B), the readings' dispersion (type A, the mean of n) and stage 1's residuals of its
+    zero and scale K_a (type A, ν of the stage-1 readings), each carried by ∂angle/∂input.
+
+    With a = (U − z)/K: ∂a/∂U = 1/K, ∂a/∂z = −1/K, ∂a/∂K = −a/K; ∂angle/∂a from tilt_sensitivities.
+    """
+    a_x = (x.mean_v - calibration_x.zero_v) / calibration_x.scale_v_per_ms2
+    a_y = (y.mean_v - calibration_y.zero_v) / calibration_y.scale_v_per_ms2
+    partials = tilt_sensitivities(a_x, a_y, g_ms2)
+    channels = [("x", x, calibration_x, a_x, partials.dtheta_dax if angle == "theta" else partials.dphi_dax)]
     if angle == "phi":
-        channels.append(("readings_y", y, partials.dphi_day))
-    return [
-        type_a(name, reading.std_v, reading.n, "V", sensitivity=partial * per_volt)
-        for name, reading, partial in channels
-        if reading.std_v is not None and reading.n >= 2
-    ]
-
-
-def stage3_budget(
-    angle: AngleName,
-    inputs: StationInputs,
-    *,
-    eps_u_deg: float | None = None,
-    eps_pairs: int | None = None,
-    gain: float | None = None,
-    x: Reading | None = None,
-    y: Reading | None = None,
-    k_a_v_per_ms2: float | None = None,
-    g_ms2: float | None = None,
-) -> Budget | None:
-    """The budget of one position's error of Ψ (from the εN series) or of Θ, Φ (from the readings)."""
-    vernier = inputs.psi_vernier_arcmin if angle == "psi" else inputs.tilt_vernier_arcmin
-    try:
-        if angle == "psi":
-            if eps_u_deg is None or eps_pairs is None or gain is None:
-                return None
-            return budget_for_stage3_angle(
-                "psi",
-                u_eps_n_deg=eps_u_deg,
-                eps_n_pairs=eps_pairs,
-                psi_gain=gain,
-                vernier_arcmin=vernier,
-                k=COVERAGE,
+        channels.append(("y", y, calibration_y, a_y, partials.dphi_day))
+    terms: list[Contribution] = []
+    for axis, reading, calibration, a, partial in channels:
+        per_ms2 = math.degrees(partial)
+        per_volt = per_ms2 / calibration.scale_v_per_ms2
+        terms.append(
+            type_b(
+                f"voltmeter_{axis}",
+                voltmeter.half_width_v(reading.mean_v),
+                "V",
+                "rectangular",
+                sensitivity=per_volt,
+                note=f"{voltmeter.label}: ±{voltmeter.of_reading_pct:g} % of reading + {voltmeter.of_range_pct:g} % of range",
             )
-        if x is None or y is None or k_a_v_per_ms2 is None or g_ms2 is None:
-            return None
-        readings = AccelerometerReadings(x.mean_v, y.mean_v, k_a_v_per_ms2, g_ms2)
-        return budget_for_stage3_angle(
-            angle,
-            readings=readings,
-            voltmeter=inputs.voltmeter,
-            vernier_arcmin=vernier,
-            extra=_reading_terms(angle, x, y, k_a_v_per_ms2, g_ms2),
-            k=COVERAGE,
         )
+        if reading.std_v is not None and reading.n >= 2:
+            terms.append(type_a(f"readings_{axis}", reading.std_v, reading.n, "V", sensitivity=per_volt))
+        if calibration.zero_u_v is not None:
+            terms.append(
+                Contribution(
+                    f"zero_{axis}",
+                    "A",
+                    calibration.zero_u_v,
+                    "V",
+                    -per_volt,
+                    calibration.dof,
+                    note="stage 1: the zero's residual",
+                )
+            )
+        if calibration.scale_u_v_per_ms2 is not None:
+            terms.append(
+                Contribution(
+                    f"scale_{axis}",
+                    "A",
+                    calibration.scale_u_v_per_ms2,
+                    "V/(m/s²)",
+                    -per_ms2 * a / calibration.scale_v_per_ms2,
+                    calibration.dof,
+                    note="stage 1: the scale K_a's residual",
+                )
+            )
+    return terms
+
+
+def verticality_term(horizontal_arcsec: float | None) -> Contribution | None:
+    """The tilt the accelerometers cannot see: their zeros were read in stage 1 with the axis set
+    horizontal by the dividing head, so its accuracy (a rectangular half-width) is a tilt of the
+    device's Z that Θ and Φ carry unseen, per plane (psi_uncertainty's ``verticality``)."""
+    if horizontal_arcsec is None:
+        return None
+    return type_b(
+        "verticality",
+        horizontal_arcsec / 3600.0,
+        "deg",
+        "rectangular",
+        note=f"the horizontal of the stage-1 zeros: the dividing head's ±{horizontal_arcsec:g}″",
+    )
+
+
+def tilt_error_budget(
+    angle: Literal["theta", "phi"],
+    inputs: StationInputs,
+    terms: Sequence[Contribution],
+    verticality: Contribution | None,
+) -> Budget | None:
+    """The budget of a position's error of Θ or Φ, computed − set: its inputs, the unseen tilt in its
+    plane and the stand's vernier (the reference)."""
+    vernier = inputs.tilt_vernier_arcmin
+    items = list(terms)
+    if verticality is not None:
+        items.append(dataclasses.replace(verticality, name="verticality_xz" if angle == "theta" else "verticality_yz"))
+    items.append(
+        type_b(f"stand_vernier_{angle}", vernier / 60.0, "deg", "rectangular", note=f"KPA-5 vernier ±{vernier:g}′")
+    )
+    try:
+        return combine(items, measurand=f"error of {angle}", unit="deg", k=COVERAGE)
     except ValueError:
         return None
+
+
+@dataclass(frozen=True)
+class SeriesFigures:
+    """What a series stored that its εN type-A term is evaluated from (app.steps.series)."""
+
+    u_deg: float | None
+    pairs: int | None
+    std_deg: float | None = None
+    """The dispersion of its pairs' εN (u_deg = std_deg/√pairs for the comparator's)."""
+    estimator: str | None = None
+    sampling: str | None = None
+    harmonic_u_deg: float | None = None
+    harmonic_samples: int | None = None
+    harmonic_noise_v: float | None = None
+    """√(RSS/N) of the fit's residuals over both directions."""
+    amplitude_v: float | None = None
+
+
+EPS_N_BASES = ("eps_n_harmonic", "eps_n_noise_model", "eps_n_pooled", "eps_n_pairs")
+"""The εN type-A term's names, by what it is evaluated from; the budget's row says which."""
+
+
+@dataclass(frozen=True)
+class PooledNoise:
+    """The comparator's trip noise pooled over the series of a run (GUM 4.2.4, H.1.3.2: a pooled s).
+
+    A trip errs by the noise over the signal's slope, so a series' pair dispersion s_i times the
+    amplitude A_i it saw is the same noise figure at every position; pooled, s_p² = Σ ν_i·(s_i·A_i)² / Σ ν_i
+    on ν = Σ ν_i = Σ (n_i − 1), and a series of amplitude A and n pairs has u(εN) = s_p/(A·√n): the
+    noise model σ/(A·√(4n)) with σ = 2·s_p per trip, measured by the comparator itself.
+    """
+
+    scaled_std_deg_v: float
+    """s_p, in degrees × volts."""
+    dof: float
+    series: int
+
+
+def pooled_noise(series: Sequence[SeriesFigures]) -> PooledNoise | None:
+    """The pooled trip noise of a run's comparator series; None with fewer than two that have pairs."""
+    usable = [
+        s
+        for s in series
+        if s.std_deg is not None and s.pairs is not None and s.pairs >= 2 and s.amplitude_v and s.amplitude_v > 0.0
+    ]
+    if len(usable) < 2:
+        return None
+    dof = sum(s.pairs - 1 for s in usable if s.pairs is not None)
+    variance = math.fsum((s.pairs - 1) * (s.std_deg * s.amplitude_v) ** 2 for s in usable)  # type: ignore[operator]
+    return PooledNoise(math.sqrt(variance / dof), float(dof), len(usable))
+
+
+def eps_n_term(
+    series: SeriesFigures, sensitivity: float = 1.0, pooled: PooledNoise | None = None
+) -> Contribution | None:
+    """The εN type-A term, from the series' noise where it can be, not a two-value deviation:
+
+    - ``eps_n_harmonic``: the series reports the harmonic fit's εN: the fit's u, ν = N − 6 (three
+      parameters fitted in each direction);
+    - ``eps_n_noise_model``: the comparator's εN of a series sampled on the drive's triggers: the
+      noise model σ̂/(Â·√(4n)), σ̂ from the fit's residuals on N − 6 degrees of freedom, Â the amplitude
+      the series saw (app.maths.bounds.noise_model_from_figures);
+    - ``eps_n_pooled``: the comparator's εN of a clock-paired series: the noise model with the noise
+      pooled over the run's series (`PooledNoise`). Not the residuals: a clock-paired series' readings
+      take their angles from the PC's clock, so the fit's residuals hold the pairing's timing errors as
+      well as the noise (on the simulated bench σ̂ is some eighty times what the trips show);
+    - ``eps_n_pairs``: otherwise the dispersion of its own n pairs, ν = n − 1.
+
+    None when the series gives none of these (a single pair, no u).
+    """
+    readings = series.harmonic_samples
+    if series.estimator == "harmonic" and series.harmonic_u_deg is not None and readings is not None and readings > 6:
+        return Contribution(
+            "eps_n_harmonic",
+            "A",
+            series.harmonic_u_deg,
+            "deg",
+            sensitivity,
+            float(readings - 6),
+            note=f"εN from the harmonic fit of {readings} readings",
+        )
+    amplitude = series.amplitude_v if series.amplitude_v is not None and series.amplitude_v > 0.0 else None
+    if (
+        series.sampling == "triggered"
+        and series.harmonic_noise_v is not None
+        and amplitude is not None
+        and readings is not None
+        and readings > 6
+        and series.pairs
+    ):
+        noise_dof = readings - 6
+        noise_v = series.harmonic_noise_v * math.sqrt(readings / noise_dof)
+        model = noise_model_from_figures(noise_v, noise_dof, amplitude, series.pairs)
+        return Contribution(
+            "eps_n_noise_model",
+            "A",
+            model.u_deg,
+            "deg",
+            sensitivity,
+            model.dof,
+            note=f"σ̂/(Â·√(4n)): σ̂ = {noise_v:.4g} V, Â = {amplitude:.4g} V, n = {series.pairs}",
+        )
+    if pooled is not None and amplitude is not None and series.pairs:
+        return Contribution(
+            "eps_n_pooled",
+            "A",
+            pooled.scaled_std_deg_v / (amplitude * math.sqrt(series.pairs)),
+            "deg",
+            sensitivity,
+            pooled.dof,
+            note=f"s_p/(A·√n): s_p pooled over {pooled.series} series, A = {amplitude:.4g} V, n = {series.pairs}",
+        )
+    if series.u_deg is not None and series.pairs is not None and series.pairs >= 2:
+        return Contribution(
+            "eps_n_pairs",
+            "A",
+            series.u_deg,
+            "deg",
+            sensitivity,
+            float(series.pairs - 1),
+            note=f"εN over {series.pairs} pairs each way",
+        )
+    return None
+
+
+PSI_TRIALS = 20_000
+"""The Monte Carlo's trials per position in a protocol. The validation's endpoints are then known to
+about 0.02·u (the standard error of a 2.3 % quantile, √(p(1 − p)/M)/f), enough to judge them to one
+significant digit of u (δ ≥ 0.05·u) as JCGM 101 §7.9.2 allows, and the 72 positions of stage 3 take
+a few tenths of a second; two digits (δ down to 0.005·u) would take 10⁶ trials a position."""
+PSI_SIGNIFICANT_DIGITS = 1
+PSI_SEED = 20081
+"""Fixed, with the position's number added, so that a protocol rendered again is the same byte for byte."""
+
+
+@dataclass(frozen=True)
+class PsiEvaluation:
+    """A position's Ψ-error budget (app.maths.psi_uncertainty.psi_budget), the Monte Carlo that checks
+    it and the U a protocol reports."""
+
+    linear: PsiBudget
+    monte_carlo: PsiMonteCarlo | None
+    validation: Validation | None
+    """None where the Monte Carlo could not run (trials beyond the model's domain): the GUM's U stands."""
+    expanded_u_deg: float
+    """The GUM's U where the validation holds (or could not run), else the larger half-width of the
+    Monte Carlo's interval about the estimate: what the check is judged with."""
+    method: Literal["gum", "mc"]
+    seed: int
+    low_deg: float | None = None
+    """The Monte Carlo's interval as offsets from the estimate (negative, positive)."""
+    high_deg: float | None = None
+
+    @property
+    def budget(self) -> Budget:
+        return self.linear.budget
+
+
+def psi_evaluation(
+    inputs: StationInputs,
+    *,
+    theta_deg: float,
+    phi_deg: float,
+    eps_n_deg: float,
+    lat_deg: float,
+    theta_terms: Sequence[Contribution],
+    phi_terms: Sequence[Contribution],
+    series: SeriesFigures,
+    lat_half_width_deg: float | None,
+    verticality: Contribution | None,
+    axis_tilt_deg: float | None,
+    seed: int,
+    pooled: PooledNoise | None = None,
+    trials: int = PSI_TRIALS,
+) -> PsiEvaluation | None:
+    """The Ψ error's budget through the solver's sensitivities, with every input: u(Θ) and u(Φ) (each
+    the combined u of its inputs, on its ν_eff), the εN type-A term (`eps_n_term`), u(φ0), the unseen
+    tilt, the rotation axis's tilt and the stand's Ψ vernier; validated against the Monte Carlo after
+    JCGM 101 §8. None where an input is missing or the solver refuses the position.
+
+    Θ and Φ share the X channel's inputs; the rows treat them as independent. Their correlation
+    enters through ∂Φ/∂a_X = tanΘ·tanΦ/(g·cosΘ), tanΘ·tanΦ ≤ 0.07 times ∂Θ/∂a_X within ±15°, so the
+    neglected covariance is a few per cent of the X channel's share.
+    """
+    eps_n = eps_n_term(series, pooled=pooled)
+    if eps_n is None or not theta_terms or not phi_terms:
+        return None
+    vernier = inputs.psi_vernier_arcmin
+    try:
+        rows = {}
+        for angle, terms in (("theta", theta_terms), ("phi", phi_terms)):
+            own = combine(terms, measurand=angle, unit="deg", k=COVERAGE)
+            rows[angle] = Contribution(
+                angle,
+                "A" if math.isfinite(own.dof_eff) else "B",
+                own.combined_u,
+                "deg",
+                dof=own.dof_eff,
+                note=f"u_c of the computed {angle} from its {len(terms)} inputs",
+            )
+        psi_inputs = PsiInputs(
+            theta_deg,
+            phi_deg,
+            eps_n_deg,
+            lat_deg,
+            theta=rows["theta"],
+            phi=rows["phi"],
+            eps_n=eps_n,
+            lat=None if lat_half_width_deg is None else type_b("lat", lat_half_width_deg, "deg", "rectangular"),
+            verticality=verticality,
+            axis_tilt=None if axis_tilt_deg is None else type_b("axis_tilt", axis_tilt_deg, "deg", "rectangular"),
+            extra=(
+                type_b("stand_vernier_psi", vernier / 60.0, "deg", "rectangular", note=f"KPA-5 vernier ±{vernier:g}′"),
+            ),
+        )
+        linear = psi_budget(psi_inputs)
+    except (AttitudeError, ValueError):
+        return None
+    try:
+        monte_carlo = psi_monte_carlo(psi_inputs, trials, seed)
+    except AttitudeError:
+        return PsiEvaluation(linear, None, None, linear.budget.expanded_u, "gum", seed)
+    validation = validate_psi(linear, monte_carlo, PSI_SIGNIFICANT_DIGITS)
+    low = wrap_180(monte_carlo.interval_deg[0] - linear.psi_deg)
+    high = wrap_180(monte_carlo.interval_deg[1] - linear.psi_deg)
+    if validation.validated:
+        return PsiEvaluation(linear, monte_carlo, validation, linear.budget.expanded_u, "gum", seed, low, high)
+    return PsiEvaluation(linear, monte_carlo, validation, max(-low, high), "mc", seed, low, high)
 
 
 def stage2_series_budget(

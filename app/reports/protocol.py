@@ -6,14 +6,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from app.maths.uncertainty import Budget
 from app.reports.decisions import Decisions, decisions
 from app.reports.deviations import Deviations, deviations
 from app.reports.labels import Labels
 from app.reports.registry import ProtocolRecord
 from app.reports.runs import StageRun, load_stage_run
 from app.reports.sections.registry import section_for
-from app.reports.sections.section import Section
+from app.reports.sections.section import BudgetListing, Section
 from app.storage.store import Store
 
 
@@ -57,7 +56,7 @@ class Part:
     def verdict(self) -> str | None:
         return self.section.verdict(self.data)
 
-    def budgets(self, labels: Labels) -> list[tuple[Budget | None, str]]:
+    def budgets(self, labels: Labels) -> list[BudgetListing]:
         return self.section.budgets(self.data, labels)
 
 

@@ -61,6 +61,12 @@ parameters:
     value: 20
     unit: deg
     title: {ru: "Предел наклона Θ, Φ по методике", en: "The method's tilt limit of Θ, Φ"}
+  axis_tilt_deg:
+    value: 0.02
+    unit: deg
+    title:
+      ru: "Предел наклона оси вращения платформы к оси OZ прибора (для бюджета Ψ; предварительно)"
+      en: "Limit of the tilt of the platform's rotation axis from the device's OZ (for the Ψ budget; provisional)"
   psi_tolerance_deg: {value: 0.5, unit: deg, title: {ru: "Допуск по Ψ", en: "Ψ tolerance"}}
   tilt_tolerance_deg: {value: 0.2, unit: deg, title: {ru: "Допуск по Θ, Φ", en: "Θ, Φ tolerance"}}
 steps:

@@ -16,6 +16,10 @@ from app.reports.runs import StageRun
 from app.steps.registry import KINDS
 from app.storage.store import Store
 
+BudgetListing = tuple[Budget | None, str] | tuple[Budget | None, str, Any]
+"""A budget a protocol lists in full, what it is of, and optionally its Monte Carlo validation
+(`app.reports.budgets.PsiEvaluation`), which the template prints beside it."""
+
 
 @dataclass(frozen=True)
 class Reads:
@@ -123,8 +127,9 @@ class Section(ABC):
         """Its plots as SVG (None: not drawn), by the names its template uses."""
         return {}
 
-    def budgets(self, data: Any, labels: Labels) -> list[tuple[Budget | None, str]]:
-        """The uncertainty budgets it lists in full, each with what it is the budget of."""
+    def budgets(self, data: Any, labels: Labels) -> list[BudgetListing]:
+        """The uncertainty budgets it lists in full, each with what it is the budget of (and, where it
+        has one, its Monte Carlo validation)."""
         return []
 
     def verdict(self, data: Any) -> str | None:

@@ -9,21 +9,37 @@ verniers), ``tilt.theta_deg``/``tilt.phi_deg``, ``azimuth.psi_deg`` (+ ``.gain``
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import ClassVar
 
 from matplotlib.figure import Figure
 
-from app.calibration_chain import recorded_values
+from app.calibration_chain import FIELDS, recorded_values
+from app.errors import NpoError
 from app.figures import WIDTH_IN, style, to_svg
 from app.maths.uncertainty import Budget
 from app.procedures.decision import combined
 from app.procedures.model import Procedure
-from app.reports.budgets import Reading, StationInputs, largest, stage3_budget
+from app.reports.budgets import (
+    PSI_SEED,
+    AccelerometerCalibration,
+    PooledNoise,
+    PsiEvaluation,
+    Reading,
+    SeriesFigures,
+    StationInputs,
+    largest,
+    pooled_noise,
+    psi_evaluation,
+    stage1_dof,
+    tilt_error_budget,
+    tilt_terms,
+    verticality_term,
+)
 from app.reports.labels import Labels
 from app.reports.plots import decimal_comma, format_number
-from app.reports.runs import StageRun
-from app.reports.sections.section import Reads, Section
+from app.reports.runs import StageRun, load_stage_run
+from app.reports.sections.section import BudgetListing, Reads, Section
 from app.storage.store import Store
 
 ANGLES = ("psi", "theta", "phi")
@@ -31,13 +47,31 @@ ANGLE_SYMBOLS = {"psi": "Ψ", "theta": "Θ", "phi": "Φ"}
 POSITIONS = Reads("positions", "loop", fields=("psi_deg", "theta_deg", "phi_deg"))
 STAND = Reads("positions.stand", "set", "set", ("psi_deg", "theta_deg", "phi_deg"))
 READINGS = {axis: Reads(f"positions.{axis}", "measure", axis, ("std", "n")) for axis in ("u_x", "u_y")}
-SERIES = Reads("positions.series", "series", "eps_n", ("u_deg", "pairs"))
+SERIES = Reads(
+    "positions.series",
+    "series",
+    "eps_n",
+    (
+        "u_deg",
+        "pairs",
+        "std_deg",
+        "estimator",
+        "sampling",
+        "harmonic_u_deg",
+        "harmonic_samples",
+        "harmonic_noise_v",
+        "amplitude_v",
+    ),
+)
 TILT = Reads("positions.tilt", "compute", "tilt", ("theta_deg", "phi_deg"))
 AZIMUTH = Reads("positions.azimuth", "compute", "azimuth", ("psi_deg", "gain"))
 ERRORS = Reads("positions.errors", "compute", "errors", ("psi_error_deg", "theta_error_deg", "phi_error_deg"))
 CHECKS = {angle: Reads(f"positions.check_{angle}", "check", f"errors.{angle}_error_deg") for angle in ANGLES}
 COMPUTED = {"psi": (AZIMUTH, "psi_deg"), "theta": (TILT, "theta_deg"), "phi": (TILT, "phi_deg")}
 ACCEL_SCALE = "accel_scale_v_per_ms2"
+AXIS_TILT = "axis_tilt_deg"
+"""The procedure's limit of the platform rotation axis's tilt from the device's Z (a rectangular
+half-width); a procedure without it leaves the term out."""
 
 
 @dataclass(frozen=True)
@@ -61,6 +95,8 @@ class Position:
     angles: dict[str, AngleResult]
     complete: bool
     budgets: dict[str, Budget | None]
+    psi: PsiEvaluation | None = None
+    """The Ψ error's budget through the solver with its Monte Carlo validation (budgets["psi"] is its budget)."""
 
 
 @dataclass(frozen=True)
@@ -77,6 +113,8 @@ class AngleSummary:
     failed: int
     budget: Budget | None
     """The budget of the largest U over the positions."""
+    evaluation: PsiEvaluation | None = None
+    """For Ψ: that position's budget through the solver with its Monte Carlo validation."""
 
 
 @dataclass(frozen=True)
@@ -88,6 +126,12 @@ class CalibrationUsed:
     date: str | None
     values: dict[str, float]
     override: str | None
+    uncertainties: dict[str, float] = field(default_factory=dict)
+    """``$calibration`` field → the standard uncertainty stage 1 stored with it."""
+    dof: dict[str, float] = field(default_factory=dict)
+    """``$calibration`` field → the ν of that uncertainty (stage1_dof)."""
+    horizontal_arcsec: float | None = None
+    """The dividing head's accuracy in the calibration run's station file."""
 
 
 @dataclass(frozen=True)
@@ -99,6 +143,13 @@ class Stage3:
     """`app.procedures.decision.combined` of every position's checks."""
     calibration: CalibrationUsed | None = None
     """None for a run recorded before the calibration chain (it took the nominal K_a and no zero)."""
+    pooled: PooledNoise | None = None
+    """The comparator's trip noise pooled over the run's series, where the εN terms take it."""
+
+    @property
+    def pooled_used(self) -> bool:
+        """Some position's Ψ budget takes its εN term from the pooled noise."""
+        return any(row.name == "eps_n_pooled" for p in self.positions if p.psi is not None for row in p.psi.budget.rows)
 
 
 def _reading(run: StageRun, scope: str, name: str) -> Reading | None:
@@ -110,47 +161,123 @@ def _reading(run: StageRun, scope: str, name: str) -> Reading | None:
     return Reading(mean, run.value(read.at(scope), read.value("std")), int(n) if n else 1)
 
 
-def _position(run: StageRun, index: int, scope: str, inputs: StationInputs) -> Position:
-    bindings = run.bindings[scope]
-    parameters = run.info["parameters"]
-    x, y = _reading(run, scope, "u_x"), _reading(run, scope, "u_y")
-    pairs = run.value(SERIES.at(scope), SERIES.value("pairs"))
-    budgets = {
-        "psi": stage3_budget(
-            "psi",
-            inputs,
-            eps_u_deg=run.value(SERIES.at(scope), SERIES.value("u_deg")),
-            eps_pairs=int(pairs) if pairs else None,
-            gain=run.value(AZIMUTH.at(scope), AZIMUTH.value("gain")),
-        ),
-        **{
-            angle: stage3_budget(
-                angle, inputs, x=x, y=y, k_a_v_per_ms2=parameters.get(ACCEL_SCALE), g_ms2=run.info["g_ms2"]
+def _accelerometers(
+    run: StageRun, calibration: CalibrationUsed | None
+) -> tuple[AccelerometerCalibration, AccelerometerCalibration]:
+    """What each accelerometer's voltage was converted with: the stage-1 calibration's zero and scale
+    with their residuals, or (a run without one) the nominal K_a and no zero, which carry no terms."""
+    nominal = run.info["parameters"].get(ACCEL_SCALE)
+    channels = []
+    for axis in ("x", "y"):
+        zero, scale = f"accel_{axis}_zero_v", f"accel_{axis}_scale_v_per_ms2"
+        values = calibration.values if calibration is not None else {}
+        if scale not in values:
+            channels.append(AccelerometerCalibration(0.0, float(nominal) if nominal else math.nan))
+            continue
+        u = calibration.uncertainties if calibration is not None else {}
+        dof = calibration.dof if calibration is not None else {}
+        channels.append(
+            AccelerometerCalibration(
+                values.get(zero, 0.0), values[scale], u.get(zero), u.get(scale), dof.get(scale, math.inf)
             )
+        )
+    return channels[0], channels[1]
+
+
+def _series_figures(run: StageRun, scope: str) -> SeriesFigures:
+    path = SERIES.at(scope)
+    pairs, readings = run.value(path, SERIES.value("pairs")), run.value(path, SERIES.value("harmonic_samples"))
+    return SeriesFigures(
+        u_deg=run.value(path, SERIES.value("u_deg")),
+        pairs=int(pairs) if pairs else None,
+        std_deg=run.value(path, SERIES.value("std_deg")),
+        estimator=run.text(path, SERIES.value("estimator")),
+        sampling=run.text(path, SERIES.value("sampling")),
+        harmonic_u_deg=run.value(path, SERIES.value("harmonic_u_deg")),
+        harmonic_samples=int(readings) if readings else None,
+        harmonic_noise_v=run.value(path, SERIES.value("harmonic_noise_v")),
+        amplitude_v=run.value(path, SERIES.value("amplitude_v")),
+    )
+
+
+def _position(
+    run: StageRun,
+    index: int,
+    scope: str,
+    inputs: StationInputs,
+    calibration: CalibrationUsed | None,
+    pooled: PooledNoise | None,
+) -> Position:
+    bindings = run.bindings[scope]
+    x, y = _reading(run, scope, "u_x"), _reading(run, scope, "u_y")
+    theta = run.value(TILT.at(scope), TILT.value("theta_deg"))
+    phi = run.value(TILT.at(scope), TILT.value("phi_deg"))
+    eps_n = run.value(SERIES.at(scope), SERIES.value())
+    horizontal = calibration.horizontal_arcsec if calibration is not None else None
+    verticality = verticality_term(horizontal if horizontal is not None else inputs.horizontal_arcsec)
+    terms: dict[str, list] = {"theta": [], "phi": []}
+    if x is not None and y is not None:
+        calibration_x, calibration_y = _accelerometers(run, calibration)
+        try:
+            terms = {
+                angle: tilt_terms(angle, x, y, calibration_x, calibration_y, run.info["g_ms2"], inputs.voltmeter)
+                for angle in ("theta", "phi")
+            }
+        except ValueError:
+            pass
+    psi = None
+    site = run.station.site if run.station is not None else None
+    if theta is not None and phi is not None and eps_n is not None and site is not None:
+        tilt = run.info["parameters"].get(AXIS_TILT)
+        psi = psi_evaluation(
+            inputs,
+            theta_deg=theta,
+            phi_deg=phi,
+            eps_n_deg=eps_n,
+            lat_deg=site.latitude_deg,
+            theta_terms=terms["theta"],
+            phi_terms=terms["phi"],
+            series=_series_figures(run, scope),
+            pooled=pooled,
+            lat_half_width_deg=site.latitude_half_width_deg,
+            verticality=verticality,
+            axis_tilt_deg=None if tilt is None else float(tilt),
+            seed=PSI_SEED + index,
+        )
+    budgets: dict[str, Budget | None] = {
+        "psi": psi.budget if psi is not None else None,
+        **{
+            angle: tilt_error_budget(angle, inputs, terms[angle], verticality) if terms[angle] else None
             for angle in ("theta", "phi")
         },
     }
     angles = {}
     for angle in ANGLES:
         check = run.row(CHECKS[angle].at(scope), CHECKS[angle].value())
-        computed, field = COMPUTED[angle]
+        computed, name = COMPUTED[angle]
         budget = budgets[angle]
+        if angle == "psi":
+            expanded = psi.expanded_u_deg if psi is not None else None
+        else:
+            expanded = budget.expanded_u if budget is not None else None
         angles[angle] = AngleResult(
             set_deg=run.value(STAND.at(scope), STAND.value(f"{angle}_deg")),
-            computed_deg=run.value(computed.at(scope), computed.value(field)),
+            computed_deg=run.value(computed.at(scope), computed.value(name)),
             error_deg=run.value(ERRORS.at(scope), ERRORS.value(f"{angle}_error_deg")),
-            expanded_u_deg=budget.expanded_u if budget is not None else None,
+            expanded_u_deg=expanded,
             low_deg=check["low"] if check else None,
             high_deg=check["high"] if check else None,
             verdict=check["verdict"] if check else None,
         )
     complete = all(a.verdict is not None for a in angles.values())
     nominal = {angle: float(bindings[f"{angle}_deg"]) for angle in ANGLES if f"{angle}_deg" in bindings}
-    return Position(index, scope, nominal, angles, complete, budgets)
+    return Position(index, scope, nominal, angles, complete, budgets, psi)
 
 
 def _summary(angle: str, positions: list[Position]) -> AngleSummary:
     results = [p.angles[angle] for p in positions]
+    evaluations = [p.psi for p in positions if p.psi is not None] if angle == "psi" else []
+    worst = max(evaluations, key=lambda e: e.expanded_u_deg) if evaluations else None
     errors = [r.error_deg for r in results if r.error_deg is not None]
     limits = next(
         ((r.low_deg, r.high_deg) for r in results if r.low_deg is not None or r.high_deg is not None), (None, None)
@@ -165,7 +292,8 @@ def _summary(angle: str, positions: list[Position]) -> AngleSummary:
         high_deg=limits[1],
         passed=sum(r.verdict == "pass" for r in results),
         failed=sum(r.verdict == "fail" for r in results),
-        budget=largest([p.budgets[angle] for p in positions]),
+        budget=largest([p.budgets[angle] for p in positions]) if angle != "psi" else worst.budget if worst else None,
+        evaluation=worst,
     )
 
 
@@ -176,22 +304,48 @@ def calibration_used(store: Store, run: StageRun) -> CalibrationUsed | None:
     if run_id is None:
         return CalibrationUsed(None, None, {}, override)
     row = store.conn.execute("SELECT MAX(created) FROM calibrations WHERE run_id = ?", (run_id,)).fetchone()
+    uncertainties: dict[str, float] = {}
+    dof: dict[str, float] = {}
+    horizontal = None
+    try:
+        calibration_run = load_stage_run(store, int(run_id))
+    except NpoError:
+        calibration_run = None
+    by_quantity = {
+        (r["sensor"], r["quantity"]): r for r in store.calibration_records(int(run_id)) if r["phase"] == "after"
+    }
+    for name, (sensor, quantity, _) in FIELDS.items():
+        record = by_quantity.get((sensor, quantity))
+        if record is None or record["uncertainty"] is None:
+            continue
+        uncertainties[name] = float(record["uncertainty"])
+        dof[name] = stage1_dof(calibration_run, record["path"]) if calibration_run is not None else math.inf
+    if calibration_run is not None:
+        horizontal = StationInputs.of(calibration_run.station).horizontal_arcsec
     return CalibrationUsed(
-        int(run_id), row[0][:10] if row and row[0] else None, recorded_values(store, run_id), override
+        int(run_id),
+        row[0][:10] if row and row[0] else None,
+        recorded_values(store, run_id),
+        override,
+        uncertainties,
+        dof,
+        horizontal,
     )
 
 
 def stage3(run: StageRun, calibration: CalibrationUsed | None = None) -> Stage3:
     inputs = StationInputs.of(run.station)
+    scopes = run.loop_scopes(POSITIONS.path)
+    pooled = pooled_noise([_series_figures(run, scope) for scope in scopes])
     positions = [
-        _position(run, index, scope, inputs) for index, scope in enumerate(run.loop_scopes(POSITIONS.path), start=1)
+        _position(run, index, scope, inputs, calibration, pooled) for index, scope in enumerate(scopes, start=1)
     ]
     summaries = {angle: _summary(angle, positions) for angle in ANGLES}
     verdicts = [a.verdict for p in positions for a in p.angles.values()]
     verdict = combined(
         verdicts, bool(positions) and all(p.complete for p in positions) and run.info["status"] == "passed"
     )
-    return Stage3(run, positions, summaries, verdict, calibration)
+    return Stage3(run, positions, summaries, verdict, calibration, pooled)
 
 
 def errors_plot(stage: Stage3, labels: Labels) -> str | None:
@@ -263,9 +417,9 @@ class Stage3Section(Section):
     def plots(self, data: Stage3, labels: Labels) -> dict[str, str | None]:
         return {"errors": errors_plot(data, labels), "histogram": histogram_plot(data, labels)}
 
-    def budgets(self, data: Stage3, labels: Labels) -> list[tuple[Budget | None, str]]:
+    def budgets(self, data: Stage3, labels: Labels) -> list[BudgetListing]:
         return [
-            (summary.budget, f"{labels.term('measurand', angle)} ({labels.stage} 3)")
+            (summary.budget, f"{labels.term('measurand', angle)} ({labels.stage} 3)", summary.evaluation)
             for angle, summary in data.summaries.items()
         ]
 
