@@ -167,13 +167,16 @@ def _runs(args: argparse.Namespace) -> int:
 
 def _plot(args: argparse.Namespace) -> int:
     from app.figures import save
+    from app.reports.budgets import stage1_coverage
     from app.reports.labels import Labels
     from app.reports.plots import trend_figure
 
     if not args.out.lower().endswith((".svg", ".png")):
         raise NpoError(f"--out {args.out}: the file must end in .svg or .png")
     entries = _calibration_entries(args)
-    figure = trend_figure(entries, Labels(args.lang))
+    with _open(args) as store:
+        coverage = stage1_coverage(store, [e.run_id for e in entries])
+    figure = trend_figure(entries, Labels(args.lang), coverage)
     if figure is None:
         raise NpoError("no calibration results match: nothing to plot")
     save(figure, args.out)

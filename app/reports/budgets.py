@@ -11,10 +11,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
+from app.errors import NpoError
 from app.maths.angles import wrap_180
 from app.maths.attitude import AttitudeError
 from app.maths.bounds import noise_model_from_figures
@@ -28,13 +29,15 @@ from app.maths.uncertainty import (
     VoltmeterSpec,
     budget_for_stage2_azimuth,
     combine,
+    coverage_factor,
     tilt_sensitivities,
     type_a,
     type_b,
 )
 from app.procedures.model import Ref
-from app.reports.runs import StageRun
+from app.reports.runs import StageRun, load_stage_run
 from app.station import Station
+from app.storage.store import Store
 
 COVERAGE: Literal["student"] = "student"
 """The protocols' coverage factor: k = t_p(ν_eff) at p = 95.45 % (GUM G.3, G.4), never a fixed 2 — with
@@ -100,6 +103,28 @@ def stage1_dof(run: StageRun, calibration_step: str) -> float:
         if row is not None and row["value"] is not None and row["value"] >= 2:
             return float(row["value"]) - 1.0
     return math.inf
+
+
+Stage1Coverage = dict[tuple[int, str, str, str], tuple[float, float]]
+"""(run, sensor, quantity, phase) → (k, ν) of a stored stage-1 calibration's standard uncertainty."""
+
+
+def stage1_coverage(store: Store, run_ids: Iterable[int]) -> Stage1Coverage:
+    """k = t_95.45(ν) and ν of every calibration the runs stored (`stage1_dof`; k = 2 where ν is
+    infinite), for the tables, the trend plots and the console alike."""
+    found: Stage1Coverage = {}
+    for run_id in dict.fromkeys(run_ids):
+        records = store.calibration_records(run_id)
+        if not records:
+            continue
+        try:
+            run: StageRun | None = load_stage_run(store, run_id)
+        except NpoError:
+            run = None
+        for record in records:
+            dof = stage1_dof(run, record["path"]) if run is not None else math.inf
+            found[(run_id, record["sensor"], record["quantity"], record["phase"])] = (coverage_factor(dof), dof)
+    return found
 
 
 @dataclass(frozen=True)

@@ -39,6 +39,7 @@ LABELS: dict[str, dict[str, str]] = {
         "mc_outcome": "Итог",
         "mc_unavailable": "Монте-Карло невозможен: часть испытаний выходит за область решения; U по GUM",
         "k_stage1": "k = t<sub>p</sub>(ν), ν = n − 1 отсчётов вольтметра",
+        "k_stage1_infinite": "где число отсчётов не записано, ν принято бесконечным и k = 2",
     },
     "en": {
         "sighting": (
@@ -77,6 +78,7 @@ LABELS: dict[str, dict[str, str]] = {
         "mc_outcome": "Outcome",
         "mc_unavailable": "no Monte Carlo: some trials fall outside the solver's domain; U from the GUM",
         "k_stage1": "k = t<sub>p</sub>(ν), ν = n − 1 of the voltmeter readings",
+        "k_stage1_infinite": "where the number of readings is not recorded, ν is taken as infinite and k = 2",
     },
 }
 

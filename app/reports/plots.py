@@ -19,6 +19,7 @@ from matplotlib.lines import Line2D
 from matplotlib.ticker import FuncFormatter
 
 from app.figures import WIDTH_IN, style, to_svg
+from app.reports.budgets import Stage1Coverage
 from app.reports.labels import Labels
 from app.storage.history import CalibrationEntry
 
@@ -45,9 +46,14 @@ def format_number(value: float, labels: Labels) -> str:
     return text.replace(".", ",") if labels.lang == "ru" else text
 
 
-def trend_figure(entries: Sequence[CalibrationEntry], labels: Labels) -> Figure | None:
+def trend_figure(
+    entries: Sequence[CalibrationEntry], labels: Labels, coverage: Stage1Coverage | None = None
+) -> Figure | None:
     """Calibration results in time: one panel per sensor and quantity, one line per device; the
-    value after trimming with its U (k = 2), the value as found hollow, a limit exceeded in red."""
+    value after trimming with its U = k·u, k = t_p(ν) of that run's readings from ``coverage``
+    (`app.reports.budgets.stage1_coverage`; k = 2 where it is not known, ν infinite), the value as
+    found hollow, a limit exceeded in red."""
+    coverage = coverage or {}
     panels_of: dict[tuple[str, str], list[CalibrationEntry]] = {}
     for entry in entries:
         panels_of.setdefault((entry.sensor, entry.quantity), []).append(entry)
@@ -67,7 +73,11 @@ def trend_figure(entries: Sequence[CalibrationEntry], labels: Labels) -> Figure 
             for device, points in sorted(devices.items()):
                 when = [dt.datetime.fromisoformat(e.date) for e in points if e.after is not None]
                 after = [e.after for e in points if e.after is not None]
-                errors = [2.0 * (e.after_u or 0.0) for e in points if e.after is not None]
+                errors = [
+                    coverage.get((e.run_id, e.sensor, e.quantity, "after"), (2.0, math.inf))[0] * (e.after_u or 0.0)
+                    for e in points
+                    if e.after is not None
+                ]
                 line = axes.errorbar(
                     when, after, yerr=errors, marker="o", markersize=3, linewidth=0.8, capsize=2, label=device
                 )
@@ -138,6 +148,8 @@ def _marker_key(labels: Labels) -> list[Line2D]:
     ]
 
 
-def trend_plot(entries: Sequence[CalibrationEntry], labels: Labels) -> str | None:
-    figure = trend_figure(entries, labels)
+def trend_plot(
+    entries: Sequence[CalibrationEntry], labels: Labels, coverage: Stage1Coverage | None = None
+) -> str | None:
+    figure = trend_figure(entries, labels, coverage)
     return None if figure is None else to_svg(figure)

@@ -19,6 +19,7 @@ from starlette.datastructures import FormData
 from app.errors import NpoError
 from app.procedures.model import Procedure
 from app.procedures.shipped import PROCEDURES_DIR
+from app.reports.budgets import stage1_coverage
 from app.reports.runs import StageRun, load_stage_run
 from app.reports.sections.registry import load_reported
 from app.reports.signing import Signer
@@ -179,9 +180,11 @@ class Console:
 
     def _constants(self, runs: list[dict[str, Any]], db: Path | str) -> list[dict[str, Any]]:
         """The calibration constants found (stage 1): each sensor's zero and scale before and after
-        trimming, with U (k = 2) from the stored standard uncertainty."""
+        trimming, with U = k·u from the stored standard uncertainty, k = t_p(ν) as the protocols take it
+        (app.reports.budgets.stage1_coverage)."""
         found: dict[tuple[str, str], dict[str, Any]] = {}
         with Store(db) as store:
+            coverage = stage1_coverage(store, [run["run_id"] for run in runs])
             for run in runs:
                 for record in store.calibration_records(run["run_id"]):
                     row = found.setdefault(
@@ -189,7 +192,8 @@ class Console:
                         {"sensor": record["sensor"], "quantity": record["quantity"], "unit": record["unit"]},
                     )
                     u = record["uncertainty"]
-                    row[record["phase"]] = (record["value"], None if u is None else COVERAGE * u)
+                    k, _ = coverage[(run["run_id"], record["sensor"], record["quantity"], record["phase"])]
+                    row[record["phase"]] = (record["value"], None if u is None else k * u)
         return list(found.values())
 
     def _stage(self, run: dict[str, Any], lang: str, db: Path | str) -> dict[str, Any]:
@@ -252,10 +256,6 @@ class Console:
         if snap is None or snap["run_id"] != run_id:
             return None
         return snap
-
-
-COVERAGE = 2.0
-"""k of the expanded uncertainties the console shows, as the protocols (app.reports.sections.stage1)."""
 
 
 def _scope_number(scope: str) -> tuple[int, ...]:

@@ -264,8 +264,8 @@ TEXTS: dict[str, dict[str, str]] = {
     "run.answers": {"ru": "ответов", "en": "answers"},
     "run.constants": {"ru": "Найденные калибровочные константы", "en": "The calibration constants found"},
     "run.constants_hint": {
-        "ru": "до и после подстройки, с расширенной неопределённостью U (k = 2)",
-        "en": "before and after trimming, with the expanded uncertainty U (k = 2)",
+        "ru": "до и после подстройки, с расширенной неопределённостью U = k·u, k = tₚ(ν), ν = n − 1 отсчётов",
+        "en": "before and after trimming, with the expanded uncertainty U = k·u, k = tₚ(ν), ν = n − 1 readings",
     },
     "run.checks_of": {"ru": "проверок", "en": "checks"},
     "run.checks_failed": {"ru": "не пройдено", "en": "failed"},

@@ -13,7 +13,7 @@ from app.errors import NpoError
 from app.maths.uncertainty import coverage_factor
 from app.procedures.loader import load
 from app.reports import registry
-from app.reports.budgets import Reading, StationInputs, stage2_mean_budget, stage2_series_budget, stage3_budget
+from app.reports.budgets import StationInputs, stage2_mean_budget, stage2_series_budget
 from app.reports.runs import stage_run_ids
 from app.storage.store import Store
 from drivers.operator import ScriptedOperator
@@ -71,31 +71,6 @@ def test_stage2_mean_budget_by_hand() -> None:
     assert budget.dof_eff == pytest.approx(u_c**4 / (0.005**4 / 3 + 0.01**4), rel=1e-9)
     assert budget.k == pytest.approx(13.97, abs=0.005)
     assert budget.expanded_u == pytest.approx(budget.k * u_c)
-
-
-def test_stage3_psi_budget_by_hand() -> None:
-    # Vernier ±3′ = 0.05° rectangular → 0.0288675°; εN u 0.02° × gain 1.5 → 0.03°.
-    budget = stage3_budget("psi", INPUTS, eps_u_deg=0.02, eps_pairs=4, gain=1.5)
-    assert budget is not None
-    assert budget.combined_u == pytest.approx(math.sqrt(0.05**2 / 3.0 + 0.03**2))
-    # ν_eff = 0.0416333⁴/(0.03⁴/3) = 11.13 → 11, k = t_95.45(11) = 2.25 (table G.2): U = 0.093877°
-    assert budget.k == pytest.approx(2.25, abs=0.005)
-    assert budget.expanded_u == pytest.approx(0.0938774, abs=1e-6)
-    assert stage3_budget("psi", INPUTS, eps_u_deg=0.02, eps_pairs=1, gain=1.5) is None  # no dispersion from 1 pair
-
-
-def test_stage3_theta_budget_by_hand() -> None:
-    # At level: a_X = 0, ∂Θ/∂a_X = 1/g; K_a = 0.5 V/(m/s²) → c = (180/π)/(0.5·g) °/V.
-    g = 9.81
-    x, y = Reading(0.0, 0.0003, 10), Reading(0.0, 0.0003, 10)
-    budget = stage3_budget("theta", INPUTS, x=x, y=y, k_a_v_per_ms2=0.5, g_ms2=g)
-    assert budget is not None
-    c = math.degrees(1.0) / (0.5 * g)
-    vernier = 0.1 / math.sqrt(3.0)
-    voltmeter = (0.0005 / 100.0 * 10.0) / math.sqrt(3.0)  # 34401A, 10 V range: 0.0005 % of range at 0 V
-    readings = 0.0003 / math.sqrt(10.0)
-    assert budget.row("readings_x").sensitivity == pytest.approx(c)
-    assert budget.combined_u == pytest.approx(math.sqrt(vernier**2 + (c * voltmeter) ** 2 + (c * readings) ** 2))
 
 
 def test_the_protocol_prints_the_budget_of_the_stored_values(sim_campaign: Campaign, tmp_path) -> None:

@@ -1,9 +1,11 @@
 """Stage 1 (calibration): each accelerometer and ДУС channel's zero offset and scale factor before
-and after trimming with U (k = 2), the trim (initial and final reading, limits, number of trims,
+and after trimming with U = k·u, k = t_p(ν) (GUM G.3), the trim (initial and final reading, limits, number of trims,
 verdict), and the change against the device's previous calibration with its drift limit.
 
 The values are the run's calibration records (``compute`` steps with ``calibration:``); their
-stored uncertainty is a standard uncertainty, so U = 2·u. The trims are the ``adjust`` steps named
+stored uncertainty is a standard uncertainty, type A from the zero reading's n readings, so ν = n − 1
+(`app.reports.budgets.stage1_dof`) and U = t_95.45(ν)·u; where n cannot be found ν is taken as
+infinite and k = 2, and the row says so. The trims are the ``adjust`` steps named
 ``<prefix>_zero_trim`` and ``<prefix>_scale_trim`` beside the calibration step ``<prefix>_before`` /
 ``<prefix>_after`` (app/procedures/library/stage1_calibration.yaml; `Stage1Section.reads`). The history comes from
 `app.storage.history`, limited to this run and earlier ones, so a later calibration does
@@ -12,11 +14,13 @@ not change this protocol when it is rendered again.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 from typing import ClassVar
 
 from app.procedures.decision import combined
 from app.procedures.model import Procedure
+from app.reports.budgets import Stage1Coverage, stage1_coverage
 from app.reports.labels import Labels
 from app.reports.plots import trend_plot
 from app.reports.runs import StageRun
@@ -26,7 +30,6 @@ from app.storage.history import CalibrationEntry, calibration_history
 from app.storage.store import Store
 from drivers.vocabulary import QUANTITIES, SENSORS
 
-K = 2.0
 VERTICALITY = Reads("verticality", "entry", "verticality")
 
 
@@ -57,6 +60,11 @@ class CalibrationRow:
     after_expanded_u: float | None
     trim: Trim | None
     history: CalibrationEntry | None
+    before_k: float | None = None
+    after_k: float | None = None
+    before_dof: float | None = None
+    """ν of the value's u; None: infinite (n not found), k = 2."""
+    after_dof: float | None = None
 
 
 @dataclass(frozen=True)
@@ -67,6 +75,8 @@ class Stage1:
     trend: list[CalibrationEntry]
     """This device's calibrations up to this run, for the trend plot."""
     verdict: str
+    coverage: Stage1Coverage = field(default_factory=dict)
+    """k and ν of this run's and the trend's calibrations."""
 
 
 def _trim(run: StageRun, trim: Reads) -> Trim | None:
@@ -84,11 +94,16 @@ def _trim(run: StageRun, trim: Reads) -> Trim | None:
     )
 
 
-def _value(record: Row | None) -> tuple[float | None, float | None]:
-    """The value and its expanded uncertainty."""
+def _value(
+    run: StageRun, record: Row | None, coverage: Stage1Coverage
+) -> tuple[float | None, float | None, float | None, float | None]:
+    """The value, its expanded uncertainty U = t_p(ν)·u, k and ν (None: infinite)."""
     if record is None:
-        return None, None
-    return record["value"], None if record["uncertainty"] is None else K * record["uncertainty"]
+        return None, None, None, None
+    if record["uncertainty"] is None:
+        return record["value"], None, None, None
+    k, dof = coverage[(run.run_id, record["sensor"], record["quantity"], record["phase"])]
+    return record["value"], k * record["uncertainty"], k, None if math.isinf(dof) else dof
 
 
 def stage1(store: Store, run: StageRun) -> Stage1:
@@ -99,14 +114,15 @@ def stage1(store: Store, run: StageRun) -> Stage1:
         found.setdefault((record["sensor"], record["quantity"]), {})[record["phase"]] = record
         steps[(record["sensor"], record["quantity"])] = record["path"]
     history = [e for e in calibration_history(store, device=run.info["device"]) if e.run_id <= run.run_id]
+    coverage = stage1_coverage(store, [run.run_id, *(e.run_id for e in history)])
     by_run = {(e.run_id, e.sensor, e.quantity): e for e in history}
     rows = []
     for key in ((sensor, quantity) for sensor in SENSORS for quantity in QUANTITIES):
         if key not in found:
             continue
         before, after = found[key].get("before"), found[key].get("after")
-        value, u = _value(before)
-        value_after, u_after = _value(after)
+        value, u, k, dof = _value(run, before, coverage)
+        value_after, u_after, k_after, dof_after = _value(run, after, coverage)
         rows.append(
             CalibrationRow(
                 key[0],
@@ -118,11 +134,15 @@ def stage1(store: Store, run: StageRun) -> Stage1:
                 u_after,
                 _trim(run, trim_of(steps[key], key[1])),
                 by_run.get((run.run_id, *key)),
+                k,
+                k_after,
+                dof,
+                dof_after,
             )
         )
     checked = [row["verdict"] for named in run.measured.values() for row in named.values() if row["verdict"]]
     verdict = combined(checked, bool(rows) and run.info["status"] == "passed")
-    return Stage1(run, rows, run.value(VERTICALITY.at(), VERTICALITY.value()), history, verdict)
+    return Stage1(run, rows, run.value(VERTICALITY.at(), VERTICALITY.value()), history, verdict, coverage)
 
 
 class Stage1Section(Section):
@@ -138,7 +158,8 @@ class Stage1Section(Section):
         return stage1(store, run)
 
     def plots(self, data: Stage1, labels: Labels) -> dict[str, str | None]:
-        return {"trend": trend_plot(data.trend, labels) if len({e.run_id for e in data.trend}) > 1 else None}
+        trend = len({e.run_id for e in data.trend}) > 1
+        return {"trend": trend_plot(data.trend, labels, data.coverage) if trend else None}
 
 
 SECTION = Stage1Section()
