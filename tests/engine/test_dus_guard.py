@@ -157,3 +157,53 @@ def test_the_clock_paired_amplitude_is_the_peak_to_peak_of_a_direction_that_cove
     # gaps of exactly 60° still count, wider ones do not
     assert signal_amplitude(_sampled({"fwd": (0, 360, 60), "rev": (360, 0, -60)})) is not None
     assert signal_amplitude(_sampled({"fwd": (0, 360, 61), "rev": (360, 0, -61)})) is None
+
+
+def _azimuth_at(amplitude_v: float, scale_dph_per_v: float, lat_deg: float = 55.75) -> dict:
+    from app.engine.functions import FUNCTIONS
+
+    # level, εN = 300°: the true Ψ is 60° and the device sees cos φ0 of the Earth rate on its XY plane
+    return FUNCTIONS["azimuth"].run(
+        theta_deg=0.0,
+        phi_deg=0.0,
+        eps_n_deg=300.0,
+        lat_deg=lat_deg,
+        dus_amplitude_v=amplitude_v,
+        dus_scale_dph_per_v=scale_dph_per_v,
+        comparator_hysteresis_v=0.05,
+        dus_noise_v=0.001,
+        dus_signal_multiple=3.0,
+    )
+
+
+def test_the_runs_azimuth_function_at_the_amplitude_edge_both_ways() -> None:
+    """Through the function a stage-3 run computes with: just above 3 × (h + σ) Ψ is given, just below it
+    is refused with the figures in both languages."""
+    from app.engine.functions import Refused
+
+    floor = 3.0 * (0.05 + 0.001)
+    scale = EARTH_RATE_DPH * math.cos(math.radians(55.75)) / floor  # the amplitude shows the level projection
+    given = _azimuth_at(floor * (1 + 1e-9), scale)
+    assert given["psi_deg"] == pytest.approx(60.0) and given["signal_ratio"] == pytest.approx(3.0)
+    with pytest.raises(Refused) as refused:
+        _azimuth_at(floor * (1 - 1e-9), scale)
+    assert "0.153 V" in refused.value.texts["en"]
+    assert "меньше 3 × (гистерезис 0.05 В + шум 0.001 В)" in refused.value.texts["ru"]
+
+
+def test_the_runs_azimuth_function_at_the_projection_threshold_both_ways() -> None:
+    """The amplitude well clear of the comparator, but the projection it shows (amplitude × scale / Ω_E) just
+    above and just below the solver's threshold: given, then refused with the figures in both languages."""
+    from app.engine.functions import Refused
+    from app.maths.attitude import MIN_PROJECTION
+
+    lat = math.degrees(math.acos(MIN_PROJECTION * (1 + 1e-6)))  # at level the projection is cos φ0
+    amplitude = 0.6
+    at_threshold = MIN_PROJECTION * EARTH_RATE_DPH / amplitude
+    given = _azimuth_at(amplitude, at_threshold * (1 + 1e-6), lat)
+    assert given["measured_projection"] == pytest.approx(MIN_PROJECTION, rel=1e-5)
+    assert given["psi_deg"] == pytest.approx(60.0)
+    with pytest.raises(Refused) as refused:
+        _azimuth_at(amplitude, at_threshold * (1 - 1e-6), lat)
+    assert "below the threshold 0.05·Ω_E" in refused.value.texts["en"]
+    assert "ниже порога 0.05·Ω_E" in refused.value.texts["ru"]

@@ -46,8 +46,11 @@ def write(tmp_path: Path, psi="[0]", theta="[0]", phi="[0]", extra="") -> Path:
     return path
 
 
-def test_at_the_tilt_limit_the_procedure_stands(tmp_path: Path) -> None:
-    load(write(tmp_path, theta="[-20, 0, 20]", phi="[-20, 20]"))
+def test_at_the_tilt_limit_the_procedure_stands(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = write(tmp_path, theta="[-20, 0, 20]", phi="[-20, 20]")
+    load(path)
+    assert main(["validate", str(path)]) == 0  # at ±20° exactly `npo validate` accepts it; 20.5° below does not
+    assert "beyond the method's tilt limit" not in capsys.readouterr().err
 
 
 @pytest.mark.parametrize(

@@ -10,6 +10,7 @@ import pytest
 from reports.conftest import Rendered
 from support.sim_campaign import DEVICE, NOTED, OPERATOR, OVERDUE, RETRIED, SKIP_REASON, SKIPPED
 
+from app.maths.uncertainty import coverage_factor
 from app.reports.render import number, with_uncertainty
 from app.storage.store import Store
 
@@ -143,7 +144,16 @@ def test_stage1_and_stage2_numbers_equal_the_stored_ones(ru: str, store: Store, 
         "AND quantity = 'scale' AND phase = 'after'",
         (rendered.ids["stage1"],),
     ).fetchone()
-    assert with_uncertainty(after[0], 2 * after[1], "(°/h)/V", "ru").replace("\u00a0", " ") in ru
+    # U = t_95.45(n − 1)·u, n the zero reading's (the scale's u is made of its s), and k printed beside it
+    readings = store.conn.execute(
+        "SELECT m.value FROM measurements m JOIN steps s ON s.id = m.step_id "
+        "WHERE s.run_id = ? AND m.name = 'dusy_zero_after.n'",
+        (rendered.ids["stage1"],),
+    ).fetchone()[0]
+    k = coverage_factor(readings - 1)
+    assert 2.2 < k < 2.5  # not 2: ten readings, ν = 9, t_95.45(9) = 2.32 (GUM table G.2)
+    shown = with_uncertainty(after[0], k * after[1], "(°/h)/V", "ru").replace("\u00a0", " ")
+    assert f"{shown} ({number(k, 2, 'ru')})" in ru
     tries = store.conn.execute(
         "SELECT m.value FROM measurements m JOIN steps s ON s.id = m.step_id "
         "WHERE s.run_id = ? AND m.name = 'axx_zero_trim.tries'",
