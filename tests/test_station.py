@@ -118,6 +118,21 @@ def test_defaults_without_gravity_lang_or_height() -> None:
     assert site.g_ms2 == pytest.approx(earth.gravity_ms2(-33.9))
 
 
+@pytest.mark.parametrize(
+    ("site", "half_width"),
+    [
+        ("latitude_deg: 55.75", 0.005),
+        ("latitude_deg: 56", 0.5),
+        ("latitude_deg: -33.8688", 0.00005),
+        ("latitude_deg: 55.75, latitude_half_width_deg: 0.0001", 0.0001),
+    ],
+)
+def test_how_well_the_latitude_is_known(site: str, half_width: float) -> None:
+    """Half a unit of the last digit written (GUM F.2.2.1), unless the site states it: the u(φ0) of Ψ's budgets."""
+    parsed = parse_station(f"site: {{{site}}}\ninstruments: {{}}\n", "s.yaml").site
+    assert parsed.latitude_half_width_deg == pytest.approx(half_width)
+
+
 INSTRUMENTS = "instruments:\n"
 # Each file text marks with » the place its fault must be reported at.
 FAULTS = [
@@ -210,6 +225,7 @@ FAULTS = [
         "with 'host', 'port' is the TCP port (a number)",
     ),
     (SITE + INSTRUMENTS + "  stand: {driver: manual_stand}\n  »stand: {driver: manual_stand}\n", "stand"),
+    ("site: {latitude_deg: 55.75, latitude_half_width_deg: »-0.01}\n" + INSTRUMENTS, "must be ≥ 0, not -0.01"),
     ("»- site\n", "a station file is a mapping"),
     ("»", "empty"),
 ]

@@ -11,9 +11,9 @@ stated limit or certificate: a rectangular half-width a gives u = a/√3, a tria
 normal expanded uncertainty U with its k gives U/k; their degrees of freedom are infinite unless
 given (GUM G.4.2).
 
-The stage helpers build the budgets of the protocols: the stage-3 angle errors (computed − stand
-setting) and the stage-2 azimuth error (computed − gyrocompass), angles in degrees with the
-arc-minute figures beside them.
+The stage-2 helper builds the budget of the azimuth error (computed − gyrocompass), angles in degrees
+with the arc-minute figures beside them; stage 3's budgets are app.reports.budgets' (the computed tilt's
+inputs through `tilt_sensitivities`, Ψ through app.maths.psi_uncertainty).
 """
 
 from __future__ import annotations
@@ -28,7 +28,6 @@ from app.maths import student
 
 ContributionType = Literal["A", "B"]
 Distribution = Literal["normal", "rectangular", "triangular"]
-AngleName = Literal["psi", "theta", "phi"]
 
 COVERAGE_PCT = 95.45
 """The coverage k = 2 gives for a normal distribution, and the one the Student-t factors are for."""
@@ -323,100 +322,7 @@ def tilt_sensitivities(a_x_ms2: float, a_y_ms2: float, g_ms2: float) -> TiltSens
     return TiltSensitivities(dtheta_dax=1.0 / h, dphi_dax=a_x_ms2 * a_y_ms2 / (r * h_sq), dphi_day=1.0 / r)
 
 
-@dataclass(frozen=True)
-class AccelerometerReadings:
-    """The stage-3 readings U_Xa, U_Ya and what turns them into accelerations, a = U/K_a."""
-
-    u_x_v: float
-    u_y_v: float
-    k_a_v_per_ms2: float
-    g_ms2: float
-
-
 # --- the protocols' budgets --------------------------------------------------------------------
-
-
-def _voltmeter_terms(angle: AngleName, readings: AccelerometerReadings, voltmeter: VoltmeterSpec) -> list[Contribution]:
-    """The voltmeters' accuracy carried into Θ or Φ: c = ∂angle/∂a · 1/K_a, in degrees per volt."""
-    if not (math.isfinite(readings.k_a_v_per_ms2) and readings.k_a_v_per_ms2 > 0.0):
-        raise ValueError(f"K_a = {readings.k_a_v_per_ms2} V/(m/s²) must be positive")
-    a_x = readings.u_x_v / readings.k_a_v_per_ms2
-    a_y = readings.u_y_v / readings.k_a_v_per_ms2
-    partials = tilt_sensitivities(a_x, a_y, readings.g_ms2)
-    per_volt = math.degrees(1.0) / readings.k_a_v_per_ms2
-    channels = [("voltmeter_x", readings.u_x_v, partials.dtheta_dax if angle == "theta" else partials.dphi_dax)]
-    if angle == "phi":
-        channels.append(("voltmeter_y", readings.u_y_v, partials.dphi_day))
-    return [
-        type_b(
-            name,
-            voltmeter.half_width_v(reading),
-            "V",
-            "rectangular",
-            sensitivity=partial * per_volt,
-            note=f"{voltmeter.label}: ±{voltmeter.of_reading_pct:g} % of reading "
-            f"+ {voltmeter.of_range_pct:g} % of range",
-        )
-        for name, reading, partial in channels
-    ]
-
-
-def budget_for_stage3_angle(
-    angle: AngleName,
-    type_a_std_deg: float | None = None,
-    n_repeats: int = 1,
-    *,
-    readings: AccelerometerReadings | None = None,
-    voltmeter: VoltmeterSpec = HP34401A_10V_1YEAR,
-    u_eps_n_deg: float | None = None,
-    eps_n_pairs: int | None = None,
-    psi_gain: float | None = None,
-    vernier_arcmin: float | None = None,
-    extra: Sequence[Contribution] = (),
-    k: float | Literal["student"] = 2.0,
-) -> Budget:
-    """The uncertainty of a stage-3 error, computed − set, of Ψ, Θ or Φ at one stand position.
-
-    - ``repeatability`` (type A): ``type_a_std_deg`` over ``n_repeats`` ≥ 2 repeats of the position,
-      for the error's mean (u = s/√n, ν = n − 1); left out for a single measurement.
-    - ``stand_vernier_<angle>`` (type B, rectangular, c = 1): the stand's setting is the reference,
-      read to ±3′ (Ψ) or ±6′ (Θ, Φ), or ``vernier_arcmin``.
-    - Θ, Φ: ``voltmeter_x`` (and for Φ ``voltmeter_y``), the voltmeters' accuracy at the
-      ``readings`` carried through ∂angle/∂a·1/K_a; left out without readings.
-    - Ψ: ``series_dispersion``, the εN series' standard uncertainty ``u_eps_n_deg`` (type A,
-      ν = pairs − 1) carried through the gain dΨ/dεN ``psi_gain`` (the caller's, from
-      app.maths.attitude). Required for Ψ.
-
-    The repeats' dispersion already holds the εN noise; with both given, that noise is counted twice
-    (a conservative budget). Other inputs (K_a, the tilt's effect on Ψ) go in ``extra``.
-    """
-    if angle not in STAND_VERNIER_ARCMIN:
-        raise ValueError(f"angle {angle!r} is not one of psi, theta, phi")
-    items: list[Contribution] = []
-    if type_a_std_deg is not None:
-        items.append(
-            type_a(
-                "repeatability",
-                type_a_std_deg,
-                n_repeats,
-                "deg",
-                note=f"dispersion of {n_repeats} repeats of the position",
-            )
-        )
-    vernier = STAND_VERNIER_ARCMIN[angle] if vernier_arcmin is None else vernier_arcmin
-    items.append(
-        type_b(f"stand_vernier_{angle}", vernier / 60.0, "deg", "rectangular", note=f"KPA-5 vernier ±{vernier:g}′")
-    )
-    if angle == "psi":
-        if u_eps_n_deg is None or eps_n_pairs is None or psi_gain is None:
-            raise ValueError("the Ψ budget needs u_eps_n_deg, eps_n_pairs and psi_gain")
-        if readings is not None:
-            raise ValueError("the accelerometer readings enter Θ and Φ; give their effect on Ψ in extra")
-        items.append(_eps_n_term(u_eps_n_deg, eps_n_pairs, psi_gain))
-    elif readings is not None:
-        items.extend(_voltmeter_terms(angle, readings, voltmeter))
-    items.extend(extra)
-    return combine(items, measurand=f"error of {angle}", unit="deg", k=k)
 
 
 def _eps_n_term(u_eps_n_deg: float, n_pairs: int, gain: float, harmonic_readings: int | None = None) -> Contribution:

@@ -1,10 +1,13 @@
 """The GUM budgets of the reported errors, from a run's stored values and its station file.
 
-The models are those of `app.maths.uncertainty`; this module only gathers their inputs: the εN
-series' standard uncertainty and pair count, the voltmeter readings' dispersion, the stand's vernier
-resolutions and the gyrocompass's stated accuracy from the station file the run used. A budget
-that lacks an input (a series with fewer than two pairs, a position whose readings were skipped)
-is None, and the protocol prints "—" rather than a number it cannot stand behind.
+The stage-2 model is `app.maths.uncertainty`'s and Ψ's `app.maths.psi_uncertainty`'s; here are stage 3's
+own pieces — the inputs of a computed Θ or Φ (voltmeters, readings, stage 1's zero and K_a residuals)
+through `tilt_sensitivities`, the εN type-A term chosen from what the series stored, the Monte Carlo
+check of each Ψ budget — and the gathering of their inputs: the εN series' figures, the voltmeter
+readings' dispersion, the calibration the run converted with, the stand's vernier resolutions, the
+dividing head's and the gyrocompass's stated accuracy from the station file the run used. A budget
+that lacks an input (a series with fewer than two pairs, a position whose readings were skipped) is
+None, and the protocol prints "—" rather than a number it cannot stand behind.
 """
 
 from __future__ import annotations

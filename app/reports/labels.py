@@ -149,7 +149,10 @@ _LABELS: dict[str, dict[str, str]] = {
             "погрешность вольтметров. Расширенная неопределённость U = k·u<sub>c</sub>, где k = t<sub>p</sub>(ν<sub>эфф</sub>) — коэффициент "
             "Стьюдента для вероятности охвата p = 95,45 % при эффективном числе степеней свободы ν<sub>эфф</sub> по формуле "
             "Уэлча–Саттеруэйта (GUM G.3, G.4), а не постоянное 2: так, при двух парах εN ν = 1 и k ≈ 14. "
-            "Калибровки этапа 1 приведены с k = t<sub>p</sub>(ν), ν = n − 1 отсчётов вольтметра. "
+            "Калибровки этапа 1 приведены с k = t<sub>p</sub>(ν), ν = n − 1 отсчётов вольтметра. Бюджет Ψ этапа 3 "
+            "учитывает все входные величины с коэффициентами чувствительности решения (Θ и Φ — с остаточными "
+            "погрешностями нуля и масштаба акселерометров по калибровке этапа 1) и проверен методом Монте-Карло "
+            "(JCGM 101). "
             "Ниже — бюджеты для наибольшей U каждой величины; U в таблицах результатов получены по той же модели."
         ),
         "budget_of": "Бюджет неопределённости",
@@ -367,7 +370,9 @@ _LABELS: dict[str, dict[str, str]] = {
             "expanded uncertainty is U = k·u<sub>c</sub> with k = t<sub>p</sub>(ν<sub>eff</sub>), Student's factor for a coverage probability "
             "p = 95.45 % at the effective degrees of freedom ν<sub>eff</sub> of the Welch–Satterthwaite formula (GUM G.3, "
             "G.4), not a fixed 2: with two εN pairs ν = 1 and k is about 14. The stage-1 calibrations are given "
-            "with k = t<sub>p</sub>(ν), ν = n − 1 of the voltmeter readings. The budgets below are those of the largest U of each quantity; "
+            "with k = t<sub>p</sub>(ν), ν = n − 1 of the voltmeter readings. Stage 3's Ψ budget takes every input "
+            "with the solver's sensitivity coefficient (Θ and Φ with the residuals of the accelerometers' zeros and "
+            "scales from the stage-1 calibration) and is checked by a Monte Carlo (JCGM 101). The budgets below are those of the largest U of each quantity; "
             "the U in the results tables follow the same model."
         ),
         "budget_of": "Uncertainty budget",

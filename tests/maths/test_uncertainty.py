@@ -15,11 +15,9 @@ from app.maths.attitude import tilt_from_accelerations
 from app.maths.uncertainty import (
     COVERAGE_PROBABILITY,
     HP34401A_10V_1YEAR,
-    AccelerometerReadings,
     Contribution,
     VoltmeterSpec,
     budget_for_stage2_azimuth,
-    budget_for_stage3_angle,
     combine,
     coverage_factor,
     tilt_sensitivities,
@@ -208,65 +206,6 @@ def test_tilt_sensitivities_refuse_impossible_readings() -> None:
 
 
 # --- the protocols' budgets ------------------------------------------------------------------
-
-
-def _readings(theta_deg: float, phi_deg: float, k_a: float = 0.5, g: float = 9.81) -> AccelerometerReadings:
-    a_x = g * math.sin(math.radians(theta_deg))
-    a_y = g * math.cos(math.radians(theta_deg)) * math.sin(math.radians(phi_deg))
-    return AccelerometerReadings(a_x * k_a, a_y * k_a, k_a, g)
-
-
-def test_stage3_theta_budget() -> None:
-    readings = _readings(10.0, 5.0)
-    budget = budget_for_stage3_angle("theta", 0.004, 5, readings=readings)
-    assert [row.name for row in budget.rows] == ["repeatability", "stand_vernier_theta", "voltmeter_x"]
-    # vernier ±6′ → 0.1°/√3
-    assert budget.row("stand_vernier_theta").u == pytest.approx(0.1 / math.sqrt(3.0))
-    # dΘ/dU_X = 1/(K_a·g·cosΘ) rad/V, in degrees per volt
-    sensitivity = math.degrees(1.0 / (0.5 * 9.81 * math.cos(math.radians(10.0))))
-    row = budget.row("voltmeter_x")
-    assert row.sensitivity == pytest.approx(sensitivity)
-    half_width = (0.0035 * abs(readings.u_x_v) + 0.0005 * 10.0) / 100.0
-    assert row.u == pytest.approx(half_width / math.sqrt(3.0))
-    assert row.contribution == pytest.approx(sensitivity * half_width / math.sqrt(3.0))
-    expected = math.sqrt((0.004 / math.sqrt(5)) ** 2 + 0.1**2 / 3 + row.contribution**2)
-    assert budget.combined_u == pytest.approx(expected)
-    assert budget.dof_eff > 4.0
-
-
-def test_stage3_phi_budget_has_both_voltmeters() -> None:
-    readings = _readings(12.0, -8.0)
-    budget = budget_for_stage3_angle("phi", readings=readings)
-    assert [row.name for row in budget.rows] == ["stand_vernier_phi", "voltmeter_x", "voltmeter_y"]
-    t, f = math.radians(12.0), math.radians(-8.0)
-    per_volt = math.degrees(1.0) / 0.5
-    assert budget.row("voltmeter_y").sensitivity == pytest.approx(per_volt / (9.81 * math.cos(t) * math.cos(f)))
-    assert budget.row("voltmeter_x").sensitivity == pytest.approx(
-        per_volt * math.tan(t) * math.tan(f) / (9.81 * math.cos(t))
-    )
-    assert budget.dof_eff == math.inf
-
-
-def test_stage3_psi_budget() -> None:
-    # εN: u = 0.004° over 8 pairs (ν = 7), gain 1.2 → 0.0048°; vernier ±3′ → 0.028867513°
-    # u_c = √(0.0048² + 0.028867513²) = √(2.304e-5 + 8.3333333e-4) = √8.5637333e-4 = 0.029263857°
-    budget = budget_for_stage3_angle("psi", u_eps_n_deg=0.004, eps_n_pairs=8, psi_gain=1.2)
-    assert budget.row("series_dispersion").contribution == pytest.approx(0.0048)
-    assert budget.row("series_dispersion").dof == 7.0
-    assert budget.combined_u == pytest.approx(0.029263857, rel=1e-7)
-    # ν_eff = 8.5637333e-4²/(0.0048⁴/7) = 7.3337529e-7/(5.3084160e-10/7 = 7.5834514e-11) = 9670.7
-    assert budget.dof_eff == pytest.approx(9670.7, rel=1e-4)
-    with pytest.raises(ValueError, match="needs u_eps_n_deg"):
-        budget_for_stage3_angle("psi", 0.01, 3)
-    with pytest.raises(ValueError, match="not one of psi, theta, phi"):
-        budget_for_stage3_angle("yaw")  # type: ignore[arg-type]
-
-
-def test_stage3_extra_terms_and_the_vernier_override() -> None:
-    extra = [type_b("k_a", 0.01, "deg", "normal", k=2.0)]
-    budget = budget_for_stage3_angle("theta", vernier_arcmin=1.0, extra=extra)
-    assert budget.row("stand_vernier_theta").u == pytest.approx(1.0 / 60.0 / math.sqrt(3.0))
-    assert budget.row("k_a").u == pytest.approx(0.005)
 
 
 def test_stage2_azimuth_budget_by_hand() -> None:

@@ -15,9 +15,9 @@ UNITS_IN_LATIN = set("Vshm")
 """Single letters that are English unit symbols (В, с, ч, м in Russian): refused in a Russian text."""
 LATIN_IN_RUSSIAN = {
     # designations and symbols that are Latin in Russian too
-    "OX", "OY", "OZ", "SA1", "K_a", "g0", "sin", "cos", "tg", "Guide",
+    "OX", "OY", "OZ", "XZ", "YZ", "SA1", "K_a", "g0", "sin", "cos", "tg", "Guide",
     # standards, formats and the commands a text names
-    "ISO", "IEC", "ILAC", "G8", "GUM", "WGS", "PDF", "HTML", "PAdES", "CMS", "SHA", "p7s", "YAML", "CSV", "A", "B",
+    "ISO", "IEC", "ILAC", "G8", "GUM", "JCGM", "WGS", "PDF", "HTML", "PAdES", "CMS", "SHA", "p7s", "YAML", "CSV", "A", "B",
     "npo", "report", "verify", "users", "add", "serve", "Enter", "Ctrl", "C", "HP", "rev", "TLS",
     # the protocol numbers, Latin in both languages (NPO-2026-0001)
     "NPO",
