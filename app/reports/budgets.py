@@ -21,7 +21,6 @@ from typing import Literal
 from app.errors import NpoError
 from app.maths.angles import wrap_180
 from app.maths.attitude import AttitudeError
-from app.maths.bounds import noise_model_from_figures
 from app.maths.monte_carlo import Validation
 from app.maths.psi_uncertainty import PsiBudget, PsiInputs, PsiMonteCarlo, psi_budget, psi_monte_carlo, validate_psi
 from app.maths.uncertainty import (
@@ -252,15 +251,12 @@ class SeriesFigures:
     std_deg: float | None = None
     """The dispersion of its pairs' εN (u_deg = std_deg/√pairs for the comparator's)."""
     estimator: str | None = None
-    sampling: str | None = None
     harmonic_u_deg: float | None = None
     harmonic_samples: int | None = None
-    harmonic_noise_v: float | None = None
-    """√(RSS/N) of the fit's residuals over both directions."""
     amplitude_v: float | None = None
 
 
-EPS_N_BASES = ("eps_n_harmonic", "eps_n_noise_model", "eps_n_pooled", "eps_n_pairs")
+EPS_N_BASES = ("eps_n_harmonic", "eps_n_pooled", "eps_n_pairs")
 """The εN type-A term's names, by what it is evaluated from; the budget's row says which."""
 
 
@@ -301,15 +297,14 @@ def eps_n_term(
 
     - ``eps_n_harmonic``: the series reports the harmonic fit's εN: the fit's u, ν = N − 6 (three
       parameters fitted in each direction);
-    - ``eps_n_noise_model``: the comparator's εN of a series sampled on the drive's triggers: the
-      noise model σ̂/(Â·√(4n)), σ̂ from the fit's residuals on N − 6 degrees of freedom, Â the amplitude
-      the series saw (app.maths.bounds.noise_model_from_figures);
-    - ``eps_n_pooled``: the comparator's εN of a clock-paired series: the noise model with the noise
-      pooled over the run's series (`PooledNoise`). Not the residuals: a clock-paired series' readings
-      take their angles from the PC's clock, so the fit's residuals hold the pairing's timing errors as
-      well as the noise (on the simulated bench σ̂ is some eighty times what the trips show);
+    - ``eps_n_pooled``: the comparator's εN where the run's series of one condition pool their trip
+      noise (`PooledNoise`): the noise model σ/(A·√(4n)) with the noise measured by the comparator itself;
     - ``eps_n_pairs``: otherwise the dispersion of its own n pairs, ν = n − 1.
 
+    Not the white-noise model σ̂/(Â·√(4n)) with σ̂ from the fit's residuals (app.maths.bounds): on the
+    simulated bench it is not the comparator's — with the clock's pairing the residuals hold its timing
+    errors (σ̂ = 17.6 mV where the trips show about 0.7 mV), and on the triggers it exceeds the
+    comparator's own scatter ten to fifty times (the noise the fit sees is not the noise at the trips).
     None when the series gives none of these (a single pair, no u).
     """
     readings = series.harmonic_samples
@@ -324,26 +319,6 @@ def eps_n_term(
             note=f"εN from the harmonic fit of {readings} readings",
         )
     amplitude = series.amplitude_v if series.amplitude_v is not None and series.amplitude_v > 0.0 else None
-    if (
-        series.sampling == "triggered"
-        and series.harmonic_noise_v is not None
-        and amplitude is not None
-        and readings is not None
-        and readings > 6
-        and series.pairs
-    ):
-        noise_dof = readings - 6
-        noise_v = series.harmonic_noise_v * math.sqrt(readings / noise_dof)
-        model = noise_model_from_figures(noise_v, noise_dof, amplitude, series.pairs)
-        return Contribution(
-            "eps_n_noise_model",
-            "A",
-            model.u_deg,
-            "deg",
-            sensitivity,
-            model.dof,
-            note=f"σ̂/(Â·√(4n)): σ̂ = {noise_v:.4g} V, Â = {amplitude:.4g} V, n = {series.pairs}",
-        )
     if pooled is not None and amplitude is not None and series.pairs:
         return Contribution(
             "eps_n_pooled",

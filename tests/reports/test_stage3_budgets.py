@@ -110,17 +110,8 @@ def test_the_eps_n_term_is_chosen_as_documented() -> None:
     harmonic = eps_n_term(_series(estimator="harmonic", harmonic_u_deg=0.002, harmonic_samples=506))
     assert harmonic is not None and harmonic.name == "eps_n_harmonic"
     assert (harmonic.u, harmonic.dof) == (0.002, 500.0)
-    # triggered, the comparator reported: σ̂ = rms·√(N/(N − 6)) on N − 6, u = σ̂/(A·√(4n))
-    triggered = _series(
-        estimator="comparator", sampling="triggered", harmonic_samples=606, harmonic_noise_v=0.001, amplitude_v=0.6
-    )
-    model = eps_n_term(triggered)
-    assert model is not None and model.name == "eps_n_noise_model"
-    sigma = 0.001 * math.sqrt(606 / 600)
-    assert model.u == pytest.approx(math.degrees(sigma / (0.6 * math.sqrt(8.0))), rel=1e-12)
-    assert model.dof == pytest.approx(600.0)  # the amplitude's u is not stored: ν = ν_σ
-    # clock-paired: the residuals carry the pairing's timing errors; the pooled noise, else the pairs
-    clock = _series(sampling="clock", harmonic_samples=900, harmonic_noise_v=0.0176, amplitude_v=0.62)
+    # the comparator's: the trip noise pooled over the run's series, else the pairs; never the fit's residuals
+    clock = _series(harmonic_samples=900, harmonic_u_deg=0.07, amplitude_v=0.62)
     pooled = PooledNoise(0.0213, 72.0, 72)
     chosen = eps_n_term(clock, pooled=pooled)
     assert chosen is not None and chosen.name == "eps_n_pooled"
@@ -164,7 +155,7 @@ def _evaluation(psi: float, theta: float, phi: float, lat: float = 55.75, series
             lat_deg=lat,
             theta_terms=tilt_terms("theta", x, y, CAL_X, CAL_Y, G),
             phi_terms=tilt_terms("phi", x, y, CAL_X, CAL_Y, G),
-            series=series or _series(sampling="clock", amplitude_v=0.62),
+            series=series or _series(amplitude_v=0.62),
             lat_half_width_deg=0.005,
             verticality=verticality_term(5.0),
             axis_tilt_deg=0.02,

@@ -56,10 +56,8 @@ SERIES = Reads(
         "pairs",
         "std_deg",
         "estimator",
-        "sampling",
         "harmonic_u_deg",
         "harmonic_samples",
-        "harmonic_noise_v",
         "amplitude_v",
     ),
 )
@@ -192,10 +190,8 @@ def _series_figures(run: StageRun, scope: str) -> SeriesFigures:
         pairs=int(pairs) if pairs else None,
         std_deg=run.value(path, SERIES.value("std_deg")),
         estimator=run.text(path, SERIES.value("estimator")),
-        sampling=run.text(path, SERIES.value("sampling")),
         harmonic_u_deg=run.value(path, SERIES.value("harmonic_u_deg")),
         harmonic_samples=int(readings) if readings else None,
-        harmonic_noise_v=run.value(path, SERIES.value("harmonic_noise_v")),
         amplitude_v=run.value(path, SERIES.value("amplitude_v")),
     )
 
