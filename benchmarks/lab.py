@@ -4,9 +4,12 @@ of years (the database of benchmarks/report.py: 10⁶ measurements).
 
 A throwaway PostgreSQL cluster is started for it (the tests' own, `tests/support/postgres.py`). A
 station journals a run of `STEPS` steps (each with measurements and readings) while the server cannot
-be reached; its journal is then forwarded, record by record as a station does (each in its own
-transaction, with its receipt), and the same rows are loaded bare (one transaction, ``executemany``
-for the steps, ``COPY`` for measurements and readings).
+be reached; its journal is then forwarded as a station forwards it (`BATCH` records to a server
+transaction: the receipts looked up, the steps inserted together, each table's rows in one ``COPY``, the
+receipts written), and the same rows are loaded bare (one transaction, ``executemany`` for the steps,
+``COPY`` for measurements and readings). Both are timed `ROUNDS` times, alternately, each into a
+database of its own, and the best of each is kept: the machine is shared, and a round can lose the
+processor to another process.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from benchmarks.common import Figure
 STEPS = 300
 MEASUREMENTS = 10
 READINGS = 100
+ROUNDS = 3
 
 
 def _info() -> object:
@@ -117,7 +121,7 @@ def run() -> list[Figure]:
     from support.postgres import Cluster
 
     from app.storage.connection import connect
-    from app.storage.journal import JournaledStore, forward
+    from app.storage.journal import BATCH, JournaledStore, forward
     from app.storage.store import Store
 
     cluster = Cluster()
@@ -127,12 +131,17 @@ def run() -> list[Figure]:
             nowhere = f"postgresql://postgres@/npo?host={folder}/no-server&port=1"
             with JournaledStore(Path(folder) / "journal.sqlite", nowhere, "bench-1") as journaled:
                 journal_s = _write_run(journaled)
-            server = cluster.new_database()
-            with closing(connect(Path(folder) / "journal.sqlite")) as journal, Store(server) as store:
-                start = time.perf_counter()
-                records = forward(journal, store)
-                forward_s = time.perf_counter() - start
-            bare_s = min(_bare(cluster.new_database()) for _ in range(2))
+            forward_s = bare_s = float("inf")
+            for _ in range(ROUNDS):
+                with (
+                    closing(connect(Path(folder) / "journal.sqlite")) as journal,
+                    Store(cluster.new_database()) as store,
+                ):
+                    journal.execute("UPDATE journal SET forwarded = NULL, server_id = NULL")  # all held again
+                    start = time.perf_counter()
+                    records = forward(journal, store)
+                    forward_s = min(forward_s, time.perf_counter() - start)
+                bare_s = min(bare_s, _bare(cluster.new_database()))
             with Store(Path(folder) / "direct.sqlite") as sqlite_store:
                 sqlite_s = _write_run(sqlite_store)
             with Store(cluster.new_database()) as server_store:
@@ -154,10 +163,11 @@ def run() -> list[Figure]:
             ratio,
             "",
             "rows/s forwarding a station's journal to the server ÷ a bare psycopg load of the same rows "
-            "(executemany and COPY, one transaction)",
+            f"(executemany and COPY, one transaction; best of {ROUNDS} each)",
             target="≥ 0.8",
             met=ratio >= 0.8,
-            note=f"{records} records, {rows:,} rows: {rows / forward_s:,.0f} rows/s forwarded, {rows / bare_s:,.0f} bare",
+            note=f"{records} records, {rows:,} rows, {BATCH} records a transaction: {rows / forward_s:,.0f} rows/s "
+            f"forwarded, {rows / bare_s:,.0f} bare",
         ),
         Figure(
             "server_history_query_ms",

@@ -9,11 +9,11 @@ import os
 import re
 import sqlite3
 import stat
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from importlib import resources
 from pathlib import Path
-from typing import TYPE_CHECKING, TypeAlias
+from typing import TYPE_CHECKING, Any, TypeAlias
 from urllib.parse import urlsplit, urlunsplit
 
 from app.errors import NpoError
@@ -203,6 +203,18 @@ def upgrade(location: str | Path) -> tuple[int, int]:
             raise StorageError(f"{path}: cannot open the results database: {error}") from None
     connect(path).close()
     return before, len(migrations())
+
+
+def insert_rows(conn: Connection, table: str, columns: Sequence[str], rows: Sequence[Sequence[Any]]) -> None:
+    """Many rows into one table: SQLite's ``executemany``; the server's ``COPY``, one exchange where an
+    ``executemany`` sends a statement a row."""
+    if not rows:
+        return
+    if isinstance(conn, sqlite3.Connection):
+        marks = ", ".join("?" for _ in columns)
+        conn.executemany(f"INSERT INTO {table} ({', '.join(columns)}) VALUES ({marks})", rows)
+    else:
+        conn.copy_rows(table, columns, rows)
 
 
 def begin(conn: Connection) -> None:

@@ -22,13 +22,13 @@ import json
 import sqlite3
 import threading
 import uuid
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
 from app.errors import NpoError
-from app.storage.connection import Connection, StorageError, connect, is_server, shown, transaction
+from app.storage.connection import Connection, StorageError, connect, insert_rows, is_server, shown, transaction
 from app.storage.store import (
     Calibration,
     Established,
@@ -36,8 +36,10 @@ from app.storage.store import (
     InstrumentInfo,
     Measurement,
     RunInfo,
+    StepEntry,
     StepRecord,
     Store,
+    insert_steps,
     now_iso,
 )
 
@@ -281,9 +283,8 @@ def forward(journal: Connection, server: Store) -> int:
         ).fetchall()
         if not rows:
             return done
-        learned: dict[tuple[str, int], int] = {}
-        with server.write():
-            results = [_apply_once(journal, server, row, learned) for row in rows]
+        with server.write() as conn:
+            results = Batch(journal, server, conn, rows).apply()
         at = now_iso()
         with transaction(journal, "the journal"):
             journal.executemany(
@@ -293,29 +294,102 @@ def forward(journal: Connection, server: Store) -> int:
         done += len(rows)
 
 
-def _apply_once(journal: Connection, server: Store, row: Any, learned: dict[tuple[str, int], int]) -> int | None:
-    """Apply the record unless the server's receipts hold it; the row it made on the server."""
-    identity = (row["station_id"], row["run_uuid"], row["run_seq"])
-    server.clock = lambda: str(row["at"])
-    try:
-        with server.write() as conn:
-            receipt = conn.execute(
-                "SELECT result_id FROM journal_receipts WHERE station_id = ? AND run_uuid = ? AND seq = ?", identity
-            ).fetchone()
-            if receipt is not None:  # applied before; the answer was lost
-                result = None if receipt[0] is None else int(receipt[0])
-            else:
-                result = _apply(Ids(journal, learned), server, row["operation"], json.loads(row["payload"]))
-                conn.execute(
-                    "INSERT INTO journal_receipts (station_id, run_uuid, seq, operation, result_id, received) "
-                    "VALUES (?, ?, ?, ?, ?, ?)",
-                    (*identity, row["operation"], result, now_iso()),
+class Batch:
+    """One server transaction's records: those the receipts hold are taken as applied, the others
+    applied in order and their receipts written. Consecutive steps go to the server together
+    (`insert_steps`: a COPY a table), the rest one by one through the store."""
+
+    def __init__(self, journal: Connection, server: Store, conn: Connection, rows: Sequence[Any]) -> None:
+        self.server = server
+        self.conn = conn
+        self.rows = rows
+        self.ids = Ids(journal, {})
+        self.results: dict[int, int | None] = self._receipts()
+        self.steps: list[tuple[Any, StepEntry]] = []
+
+    def _receipts(self) -> dict[int, int | None]:
+        """Journal seq → the row the server made, of the batch's records the server has applied
+        before (their answer was lost)."""
+        by_identity = {(row["station_id"], row["run_uuid"], row["run_seq"]): row["seq"] for row in self.rows}
+        found: dict[int, int | None] = {}
+        runs = {(row["station_id"], row["run_uuid"]) for row in self.rows}
+        for station_id, run_uuid in sorted(runs):
+            numbers = [
+                row["run_seq"] for row in self.rows if (row["station_id"], row["run_uuid"]) == (station_id, run_uuid)
+            ]
+            for receipt in self.conn.execute(
+                "SELECT seq, result_id FROM journal_receipts WHERE station_id = ? AND run_uuid = ? "
+                "AND seq BETWEEN ? AND ?",
+                (station_id, run_uuid, min(numbers), max(numbers)),
+            ):
+                seq = by_identity.get((station_id, run_uuid, receipt[0]))
+                if seq is not None:
+                    found[seq] = None if receipt[1] is None else int(receipt[1])
+        return found
+
+    def apply(self) -> list[int | None]:
+        """The row each record made on the server (None: none), in the batch's order."""
+        received = []
+        for row in self.rows:
+            if row["seq"] in self.results:
+                self._learn(row, self.results[row["seq"]])
+                continue
+            received.append(row)
+            payload = json.loads(row["payload"])
+            if row["operation"] == "record_step":
+                self.steps.append((row, self._step(row, payload)))
+                continue
+            self._flush()
+            self.server.clock = lambda at=str(row["at"]): at
+            try:
+                self._learn(row, _apply(self.ids, self.server, row["operation"], payload))
+            finally:
+                del self.server.clock
+        self._flush()
+        insert_rows(
+            self.conn,
+            "journal_receipts",
+            ("station_id", "run_uuid", "seq", "operation", "result_id", "received"),
+            [
+                (
+                    row["station_id"],
+                    row["run_uuid"],
+                    row["run_seq"],
+                    row["operation"],
+                    self.results[row["seq"]],
+                    now_iso(),
                 )
-    finally:
-        del server.clock
-    if result is not None and row["local_id"] is not None:
-        learned[(row["operation"], row["local_id"])] = result
-    return result
+                for row in received
+            ],
+        )
+        return [self.results[row["seq"]] for row in self.rows]
+
+    def _step(self, row: Any, payload: dict[str, Any]) -> StepEntry:
+        run_id = self.ids.server("create_run", payload["run"])
+        assert run_id is not None
+        return StepEntry(
+            run_id,
+            payload["path"],
+            payload["kind"],
+            payload["attempt"],
+            payload["started"],
+            _step_record(payload["record"]),
+            payload["device_serial"],
+            finished=str(row["at"]),
+        )
+
+    def _flush(self) -> None:
+        """The steps gathered so far, to the server at once."""
+        if self.steps:
+            step_ids = insert_steps(self.conn, [entry for _, entry in self.steps])
+            for (row, _), step_id in zip(self.steps, step_ids):
+                self._learn(row, step_id)
+            self.steps = []
+
+    def _learn(self, row: Any, result: int | None) -> None:
+        self.results[row["seq"]] = result
+        if result is not None and row["local_id"] is not None:
+            self.ids.learned[(row["operation"], row["local_id"])] = result
 
 
 class Ids:
@@ -336,6 +410,7 @@ class Ids:
         ).fetchone()
         if row is None:
             raise StorageError(f"the journal's {operation} of {local_id} is not forwarded: the journal is out of order")
+        self.learned[(operation, local_id)] = int(row[0])
         return int(row[0])
 
 
@@ -359,16 +434,6 @@ def _apply(ids: Ids, server: Store, operation: str, payload: dict[str, Any]) -> 
     elif operation == "log":
         step_id = ids.server("record_step", payload["step"])
         server.log(run_id, payload["kind"], payload["message"], step_id, payload.get("said", ""))
-    elif operation == "record_step":
-        return server.record_step(
-            run_id,
-            payload["path"],
-            payload["kind"],
-            payload["attempt"],
-            payload["started"],
-            _step_record(payload["record"]),
-            payload["device_serial"],
-        )
     else:
         raise StorageError(f"unknown journal record {operation!r}")
     return None

@@ -116,6 +116,15 @@ class ServerConnection:
         except psycopg.Error as error:
             raise _translated(error) from None
 
+    def copy_rows(self, table: str, columns: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:
+        """``COPY table (columns) FROM STDIN``: the rows in one stream (needs only INSERT on the table)."""
+        try:
+            with self.raw.cursor() as cursor, cursor.copy(f"COPY {table} ({', '.join(columns)}) FROM STDIN") as copy:
+                for row in rows:
+                    copy.write_row(row)
+        except psycopg.Error as error:
+            raise _translated(error) from None
+
     def begin(self) -> None:
         """BEGIN, then the writer's lock (see `WRITER_LOCK`)."""
         self.execute(f"BEGIN; SELECT pg_advisory_xact_lock({WRITER_LOCK})")  # one round trip

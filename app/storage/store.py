@@ -16,7 +16,16 @@ from pathlib import Path
 from typing import Any
 
 from app.errors import NpoError
-from app.storage.connection import Connection, Row, StorageError, connect, is_server, shown, transaction
+from app.storage.connection import (
+    Connection,
+    Row,
+    StorageError,
+    connect,
+    insert_rows,
+    is_server,
+    shown,
+    transaction,
+)
 from app.storage.ownership import RunOwnership, owners_of
 
 FINISHED_STATES = ("passed", "failed", "skipped")
@@ -171,6 +180,98 @@ class InstrumentInfo:
 def inserted(conn: Connection, sql: str, args: Sequence[Any]) -> int:
     """INSERT one row and give its id (``RETURNING id``: SQLite and the server alike)."""
     return int(conn.execute(f"{sql} RETURNING id", args).fetchone()[0])
+
+
+@dataclass(frozen=True)
+class StepEntry:
+    """One attempt of a step to record (`insert_steps`)."""
+
+    run_id: int
+    path: str
+    kind: str
+    attempt: int
+    started: str
+    record: StepRecord
+    device_serial: str
+    finished: str | None = None
+    """When it was recorded (a journal's record forwarded late keeps its time); None: now."""
+
+
+def insert_steps(conn: Connection, entries: Sequence[StepEntry], clock: Callable[[], str] = now_iso) -> list[int]:
+    """Steps and all they produced, inside the caller's transaction: the steps' ids, in order. A table's
+    rows of every step go in one `insert_rows` (one COPY on a server), so a journal's backlog goes to the
+    server in a few exchanges a batch, not a few a row."""
+    if not entries:
+        return []
+    times = [entry.finished or clock() for entry in entries]
+    marks = ", ".join("(?, ?, ?, ?, ?, ?, ?, ?, ?)" for _ in entries)
+    made = conn.execute(
+        f"INSERT INTO steps (run_id, path, kind, attempt, state, started, finished, note, error) VALUES {marks} "
+        "RETURNING id, run_id, path, attempt",
+        [
+            value
+            for entry, at in zip(entries, times)
+            for value in (
+                entry.run_id,
+                entry.path,
+                entry.kind,
+                entry.attempt,
+                entry.record.state,
+                entry.started,
+                at,
+                entry.record.note,
+                entry.record.error,
+            )
+        ],
+    ).fetchall()
+    by_attempt = {(row[1], row[2], row[3]): int(row[0]) for row in made}  # RETURNING keeps no order: the key does
+    step_ids = [by_attempt[(entry.run_id, entry.path, entry.attempt)] for entry in entries]
+    devices: dict[str, int] = {}
+    measurements, readings, events, calibrations, log, states = [], [], [], [], [], []
+    for entry, step_id, at in zip(entries, step_ids, times):
+        record = entry.record
+        measurements += [
+            (step_id, m.name, m.value, m.text, m.unit, m.low, m.high, m.verdict) for m in record.measurements
+        ]
+        for channel, values in record.readings.items():
+            readings += [(step_id, channel, seq, value) for seq, value in enumerate(values)]
+        events += [(step_id, seq, *event) for seq, event in enumerate(record.events)]
+        if record.calibrations:
+            if entry.device_serial not in devices:
+                devices[entry.device_serial] = conn.execute(
+                    "SELECT id FROM devices WHERE serial = ?", (entry.device_serial,)
+                ).fetchone()[0]
+            device_id = devices[entry.device_serial]
+            calibrations += [
+                (entry.run_id, step_id, device_id, c.sensor, c.quantity, c.phase, c.value, c.unit, c.uncertainty, at)
+                for c in record.calibrations
+            ]
+        log += [(entry.run_id, step_id, kind, message, at) for kind, message in record.log]
+        if record.established is not None:
+            state = record.established
+            states.append(
+                (
+                    step_id,
+                    state.key,
+                    state.instrument,
+                    int(state.lasting),
+                    json.dumps(state.data, ensure_ascii=False, sort_keys=True),
+                )
+            )
+    insert_rows(
+        conn, "measurements", ("step_id", "name", "value", "text", "unit", "low", "high", "verdict"), measurements
+    )
+    insert_rows(conn, "readings", ("step_id", "channel", "seq", "value"), readings)
+    insert_rows(conn, "series_events", ("step_id", "seq", "direction", "slope", "angle_deg"), events)
+    insert_rows(
+        conn,
+        "calibrations",
+        ("run_id", "step_id", "device_id", "sensor", "quantity", "phase", "value", "unit", "uncertainty", "created"),
+        calibrations,
+    )
+    insert_rows(conn, "run_log", ("run_id", "step_id", "kind", "message", "at"), log)
+    insert_rows(conn, "step_states", ("step_id", "key", "instrument", "lasting", "state_json"), states)
+    return step_ids
 
 
 class StationBusy(NpoError):
@@ -447,86 +548,9 @@ class Store:
         """One attempt of a step and all it produced, in one transaction: after a crash a step is
         either wholly recorded or not at all, so resume redoes exactly the unrecorded ones."""
         with self.write() as conn:
-            step_id = inserted(
-                conn,
-                "INSERT INTO steps (run_id, path, kind, attempt, state, started, finished, note, error, note_said) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                (
-                    run_id,
-                    path,
-                    kind,
-                    attempt,
-                    record.state,
-                    started,
-                    self.clock(),
-                    record.note,
-                    record.error,
-                    record.note_said or None,
-                ),
-            )
-            if record.measurements:
-                conn.executemany(
-                    "INSERT INTO measurements (step_id, name, value, text, unit, low, high, verdict, "
-                    "expanded_uncertainty, coverage_factor, decision_rule, rule_origin, limit_source) "
-                    "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                    [
-                        (step_id, m.name, m.value, m.text, m.unit, m.low, m.high, m.verdict)
-                        + (m.expanded_uncertainty, m.coverage_factor, m.decision_rule, m.rule_origin, m.limit_source)
-                        for m in record.measurements
-                    ],
-                )
-            for channel, values in record.readings.items():
-                conn.executemany(
-                    "INSERT INTO readings (step_id, channel, seq, value) VALUES (?, ?, ?, ?)",
-                    [(step_id, channel, seq, value) for seq, value in enumerate(values)],
-                )
-            if record.events:
-                conn.executemany(
-                    "INSERT INTO series_events (step_id, seq, direction, slope, angle_deg) VALUES (?, ?, ?, ?, ?)",
-                    [(step_id, seq, *event) for seq, event in enumerate(record.events)],
-                )
-            if record.calibrations:
-                device_id = conn.execute("SELECT id FROM devices WHERE serial = ?", (device_serial,)).fetchone()[0]
-                conn.executemany(
-                    "INSERT INTO calibrations (run_id, step_id, device_id, sensor, quantity, phase, value, unit, "
-                    "uncertainty, created) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                    [
-                        (
-                            run_id,
-                            step_id,
-                            device_id,
-                            c.sensor,
-                            c.quantity,
-                            c.phase,
-                            c.value,
-                            c.unit,
-                            c.uncertainty,
-                            self.clock(),
-                        )
-                        for c in record.calibrations
-                    ],
-                )
-            if record.log:
-                conn.executemany(
-                    "INSERT INTO run_log (run_id, step_id, kind, message, at, said) VALUES (?, ?, ?, ?, ?, ?)",
-                    [
-                        (run_id, step_id, kind, message, self.clock(), said or None)
-                        for kind, message, said in record.log
-                    ],
-                )
-            if record.established is not None:
-                state = record.established
-                conn.execute(
-                    "INSERT INTO step_states (step_id, key, instrument, lasting, state_json) VALUES (?, ?, ?, ?, ?)",
-                    (
-                        step_id,
-                        state.key,
-                        state.instrument,
-                        int(state.lasting),
-                        json.dumps(state.data, ensure_ascii=False, sort_keys=True),
-                    ),
-                )
-        return step_id
+            return insert_steps(
+                conn, [StepEntry(run_id, path, kind, attempt, started, record, device_serial)], self.clock
+            )[0]
 
     def final_states(self, run_id: int) -> dict[str, str]:
         """Path → the state of the step's latest attempt, in the order the steps were first recorded."""

@@ -20,7 +20,7 @@ from app.engine.events import RunEvent, StepStarted
 from app.reports import registry
 from app.storage.connection import connect
 from app.storage.journal import JOURNALED, Backlog, JournaledStore, forward
-from app.storage.store import Store
+from app.storage.store import Calibration, Established, Measurement, RunInfo, StepRecord, Store
 
 
 def test_every_write_the_engine_makes_is_journaled() -> None:
@@ -184,3 +184,98 @@ def test_a_stage_3_forwarded_names_its_calibration_run_by_the_server_id(postgres
         on_server = {local: by_uuid[run_uuid] for run_uuid, local in local_uuids.items()}
         assert on_server[stage1] != stage1
         assert server.run_row(on_server[stage3])["calibration_run_id"] == on_server[stage1]
+
+
+def lab_run(station_id: str) -> RunInfo:
+    return RunInfo(
+        procedure_name="forwarding",
+        procedure_version="1",
+        procedure_title="Forwarding",
+        procedure_text="forwarding",
+        procedure_path="",
+        device_serial="SN-F",
+        device_type="НПО",
+        operator="Petrov",
+        station="",
+        station_text="",
+        site_name="Lab",
+        latitude_deg=55.75,
+        height_m=0.0,
+        gravity_model="seed",
+        g_ms2=9.8156,
+        software_version="test",
+        lang="en",
+        station_id=station_id,
+    )
+
+
+def step(n: int) -> StepRecord:
+    """A step with something of every kind, each told apart by ``n``."""
+    return StepRecord(
+        "passed" if n % 3 else "failed",
+        note=f"note {n}",
+        measurements=[Measurement(f"m{k}", n + k / 10, unit="V", low=0.0, high=9.0, verdict="pass") for k in range(3)],
+        readings={"voltmeter_x": [n + k / 100 for k in range(5)], "voltmeter_y": [-n - k / 100 for k in range(4)]},
+        events=[("fwd", "up", 10.0 * n), ("rev", "down", -10.0 * n)],
+        calibrations=[Calibration("dus_x", "zero", n / 1000, "V", 1e-5)],
+        log=[("note", f"log of step {n}")],
+        established=Established("sa1", "sa1", bool(n % 2), {"n": n}),
+    )
+
+
+def content(location: Path | str, run_uuid: str) -> dict[str, list[tuple[object, ...]]]:
+    """Everything the run recorded, table by table in the order of the ids, steps named by path."""
+    with Store(location) as store:
+        run_id = store.conn.execute("SELECT id FROM runs WHERE run_uuid = ?", (run_uuid,)).fetchone()[0]
+        queries = {
+            "steps": "SELECT s.path, s.attempt, s.state, s.note, s.finished, s.superseded_by IS NULL FROM steps s "
+            "WHERE s.run_id = ? ORDER BY s.id",
+            "measurements": "SELECT s.path, m.name, m.value, m.verdict FROM measurements m JOIN steps s "
+            "ON s.id = m.step_id WHERE s.run_id = ? ORDER BY m.id",
+            "readings": "SELECT s.path, r.channel, r.seq, r.value FROM readings r JOIN steps s ON s.id = r.step_id "
+            "WHERE s.run_id = ? ORDER BY s.id, r.channel, r.seq",
+            "events": "SELECT s.path, e.seq, e.direction, e.angle_deg FROM series_events e JOIN steps s "
+            "ON s.id = e.step_id WHERE s.run_id = ? ORDER BY s.id, e.seq",
+            "calibrations": "SELECT s.path, c.value, c.created FROM calibrations c JOIN steps s ON s.id = c.step_id "
+            "WHERE c.run_id = ? ORDER BY c.id",
+            "log": "SELECT l.kind, l.message, l.at, s.path FROM run_log l LEFT JOIN steps s ON s.id = l.step_id "
+            "WHERE l.run_id = ? ORDER BY l.id",
+            "states": "SELECT s.path, st.key, st.lasting, st.state_json FROM step_states st JOIN steps s "
+            "ON s.id = st.step_id WHERE s.run_id = ? ORDER BY st.step_id",
+            "run": "SELECT status, started, finished FROM runs WHERE id = ?",
+        }
+        return {name: [tuple(row) for row in store.conn.execute(sql, (run_id,))] for name, sql in queries.items()}
+
+
+def test_a_batch_partly_applied_before_goes_through_once_in_order_each_row_on_its_step(
+    postgres: Cluster, tmp_path: Path
+) -> None:
+    url = postgres.new_database()
+    nowhere = f"postgresql://postgres@/npo?host={tmp_path}/no-server&port=1"
+    journal = tmp_path / "journal.sqlite"
+    with JournaledStore(journal, nowhere, "bench-f") as store:
+        run_id = store.create_run(lab_run("bench-f"), [])
+        for n in range(4):
+            store.record_step(run_id, f"first[{n}]", "measure", 1, f"2026-01-01T00:00:0{n}+00:00", step(n), "SN-F")
+        with contextlib.closing(connect(journal)) as conn, Store(url) as server:
+            assert forward(conn, server) == 5
+            # the server applied the last two, and its answer was lost: they go again in the next batch
+            conn.execute("UPDATE journal SET forwarded = NULL, server_id = NULL WHERE seq > 3")
+        store.log(run_id, "note", "between the steps", store.conn.execute("SELECT MAX(id) FROM steps").fetchone()[0])
+        for n in range(4, 9):
+            store.record_step(run_id, f"group.second[{n}]", "measure", 1, "2026-01-01T00:01:00+00:00", step(n), "SN-F")
+        store.restart_group(run_id, "group", "group.second[8]")
+        store.record_step(run_id, "group.second[4]", "measure", 2, "2026-01-01T00:02:00+00:00", step(9), "SN-F")
+        store.finish_run(run_id, "failed")
+        run_uuid = store.run_row(run_id)["run_uuid"]
+        with contextlib.closing(connect(journal)) as conn, Store(url) as server:
+            assert Backlog(conn).count() == 2 + 1 + 5 + 1 + 1 + 1
+            assert forward(conn, server) == 11
+            assert Backlog(conn).count() == 0
+    on_server, in_journal = content(url, run_uuid), content(journal, run_uuid)
+    assert len(on_server["steps"]) == 10 and len(on_server["readings"]) == 10 * 9
+    assert sum(1 for row in on_server["steps"] if not row[-1]) == 5, "the restart superseded the group's attempts"
+    assert on_server == in_journal
+    with Store(url) as server:
+        receipts = server.conn.execute("SELECT COUNT(*) FROM journal_receipts WHERE run_uuid = ?", (run_uuid,))
+        assert receipts.fetchone()[0] == 14

@@ -4,6 +4,7 @@ record of issue, the console's accounts, the commands given a URL, and a server 
 
 from __future__ import annotations
 
+import contextlib
 import json
 import re
 from importlib import resources
@@ -16,7 +17,8 @@ from support.sim_campaign import stage_run
 
 from app.cli.main import main
 from app.reports import registry
-from app.storage.connection import StorageError, migrations, shown
+from app.storage.connection import StorageError, connect, migrations, shown
+from app.storage.journal import Backlog, JournaledStore
 from app.storage.store import Store
 from app.web.accounts import AccountError, Accounts
 
@@ -180,6 +182,11 @@ def test_the_roles_of_docs_lab_server_md(postgres: Cluster, tmp_path: Path) -> N
         run_id = stage_run(store, tmp_path, "stage1_calibration", device="SN-ROLES", seed=4)
         assert store.show_run(run_id)["status"] == "passed"
         assert registry.issue(store, [run_id]).number.endswith("-0001")
+    journal = tmp_path / "journal.sqlite"
+    with JournaledStore(journal, bench, "bench-1") as journaled:  # forwarding: its receipts, its COPYs
+        stage_run(journaled, tmp_path, "stage1_calibration", device="SN-ROLES-J", seed=5)
+    with contextlib.closing(connect(journal)) as held:
+        assert Backlog(held).count() == 0
     with psycopg.connect(bench, autocommit=True) as station:
         for statement in (
             "UPDATE measurements SET value = 0",
@@ -193,6 +200,6 @@ def test_the_roles_of_docs_lab_server_md(postgres: Cluster, tmp_path: Path) -> N
             with pytest.raises(psycopg.errors.InsufficientPrivilege):
                 station.execute(statement)
     with Store(postgres.url("npo", "manager")) as viewer:
-        assert [r["device"] for r in viewer.list_runs()] == ["SN-ROLES"]
+        assert [r["device"] for r in viewer.list_runs()] == ["SN-ROLES", "SN-ROLES-J"]
         with pytest.raises(StorageError, match="permission denied"):
             viewer.log(run_id, "note", "a viewer writes nothing")
