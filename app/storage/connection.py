@@ -217,6 +217,15 @@ def insert_rows(conn: Connection, table: str, columns: Sequence[str], rows: Sequ
         conn.copy_rows(table, columns, rows)
 
 
+def inserted_ids(conn: Connection, table: str, columns: Sequence[str], rows: Sequence[Sequence[Any]]) -> list[int]:
+    """Many rows into one table, and their ids in the rows' order: on the server one pipelined
+    ``executemany`` (a statement a row, sent without waiting for each answer)."""
+    sql = f"INSERT INTO {table} ({', '.join(columns)}) VALUES ({', '.join('?' for _ in columns)}) RETURNING id"
+    if isinstance(conn, sqlite3.Connection):
+        return [int(conn.execute(sql, row).fetchone()[0]) for row in rows]
+    return conn.executemany_returning(sql, rows)
+
+
 def begin(conn: Connection) -> None:
     """One writer at a time: SQLite's BEGIN IMMEDIATE, the server's writer lock."""
     if isinstance(conn, sqlite3.Connection):

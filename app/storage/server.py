@@ -116,6 +116,15 @@ class ServerConnection:
         except psycopg.Error as error:
             raise _translated(error) from None
 
+    def executemany_returning(self, sql: str, rows: Iterable[Sequence[Any]]) -> list[int]:
+        """``executemany`` of an ``INSERT … RETURNING id`` (pipelined): the ids, in the rows' order."""
+        try:
+            with self.raw.cursor() as cursor:
+                cursor.executemany(_dialect(sql), [tuple(row) for row in rows], returning=True)
+                return [int(result.fetchone()[0]) for result in cursor.results()]
+        except psycopg.Error as error:
+            raise _translated(error) from None
+
     def copy_rows(self, table: str, columns: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:
         """``COPY table (columns) FROM STDIN``: the rows in one stream (needs only INSERT on the table)."""
         try:

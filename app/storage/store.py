@@ -12,6 +12,7 @@ from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
+from itertools import count, repeat
 from pathlib import Path
 from typing import Any
 
@@ -22,6 +23,7 @@ from app.storage.connection import (
     StorageError,
     connect,
     insert_rows,
+    inserted_ids,
     is_server,
     shown,
     transaction,
@@ -204,14 +206,12 @@ def insert_steps(conn: Connection, entries: Sequence[StepEntry], clock: Callable
     if not entries:
         return []
     times = [entry.finished or clock() for entry in entries]
-    marks = ", ".join("(?, ?, ?, ?, ?, ?, ?, ?, ?)" for _ in entries)
-    made = conn.execute(
-        f"INSERT INTO steps (run_id, path, kind, attempt, state, started, finished, note, error) VALUES {marks} "
-        "RETURNING id, run_id, path, attempt",
+    step_ids = inserted_ids(
+        conn,
+        "steps",
+        ("run_id", "path", "kind", "attempt", "state", "started", "finished", "note", "error"),
         [
-            value
-            for entry, at in zip(entries, times)
-            for value in (
+            (
                 entry.run_id,
                 entry.path,
                 entry.kind,
@@ -222,10 +222,9 @@ def insert_steps(conn: Connection, entries: Sequence[StepEntry], clock: Callable
                 entry.record.note,
                 entry.record.error,
             )
+            for entry, at in zip(entries, times)
         ],
-    ).fetchall()
-    by_attempt = {(row[1], row[2], row[3]): int(row[0]) for row in made}  # RETURNING keeps no order: the key does
-    step_ids = [by_attempt[(entry.run_id, entry.path, entry.attempt)] for entry in entries]
+    )
     devices: dict[str, int] = {}
     measurements, readings, events, calibrations, log, states = [], [], [], [], [], []
     for entry, step_id, at in zip(entries, step_ids, times):
@@ -234,7 +233,7 @@ def insert_steps(conn: Connection, entries: Sequence[StepEntry], clock: Callable
             (step_id, m.name, m.value, m.text, m.unit, m.low, m.high, m.verdict) for m in record.measurements
         ]
         for channel, values in record.readings.items():
-            readings += [(step_id, channel, seq, value) for seq, value in enumerate(values)]
+            readings += zip(repeat(step_id), repeat(channel), count(), values)
         events += [(step_id, seq, *event) for seq, event in enumerate(record.events)]
         if record.calibrations:
             if entry.device_serial not in devices:
