@@ -10,6 +10,10 @@ a written reason: the run then takes the old calibration, or with none the nomin
 0 V, the procedure's nominal scale parameters), and the reason is recorded with the run and printed
 in its protocol. The run records which calibration run it used (``calibration_run_id``); a resumed
 run takes that same calibration again.
+
+A station writing through its journal looks on the lab's server as well (`app.storage.lab`): the
+device's latest calibration wherever it was made, copied into the journal when another bench made
+it. When the server cannot be reached the journal's own is taken, and the run says so.
 """
 
 from __future__ import annotations
@@ -19,7 +23,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 from app.errors import NpoError
+from app.storage.lab import Unreachable, copy_calibration_run, lab_server
 from app.storage.store import Store
+from drivers.texts import Said, said
 
 FIELDS: dict[str, tuple[str, str, str]] = {
     "accel_x_zero_v": ("accel_x", "zero", "V"),
@@ -58,6 +64,14 @@ class CalibrationInForce:
     values: Mapping[str, float] = field(default_factory=dict)
     override: str | None = None
     """The operator's written reason for taking it against the rules, if one was needed."""
+    unreachable: str | None = None
+    """Why the lab's server could not be looked at (a journaled station's): the journal's own was taken."""
+
+    def note(self) -> Said | None:
+        """What the operator and the run's record are told of where the calibration was looked for."""
+        if self.unreachable is None:
+            return None
+        return said("engine.calibration_journal_only", run=self.run_id if self.run_id is not None else "—")
 
 
 def _latest_passed_calibration_run(store: Store, device: str) -> tuple[int, str] | None:
@@ -68,6 +82,20 @@ def _latest_passed_calibration_run(store: Store, device: str) -> tuple[int, str]
         (device,),
     ).fetchone()
     return None if row is None else (int(row["run_id"]), str(row["created"]))
+
+
+def _latest_in_the_lab(store: Store, device: str) -> tuple[tuple[int, str] | None, str | None]:
+    """The device's latest passed calibration run (its id in ``store``, when it was recorded), and why
+    the lab's server could not be looked at (None: it was, or ``store`` is not a station's journal)."""
+    latest = _latest_passed_calibration_run(store, device)
+    with lab_server(store) as server:
+        if isinstance(server, Unreachable):
+            return latest, server.why
+        if server is not None:
+            found = _latest_passed_calibration_run(server, device)
+            if found is not None and (latest is None or found[1] > latest[1]):
+                return (copy_calibration_run(store, server, found[0]), found[1]), None
+    return latest, None
 
 
 def recorded_values(store: Store, run_id: int) -> dict[str, float]:
@@ -103,12 +131,17 @@ def calibration_for(
     if unknown:
         raise NpoError(f"unknown calibration field(s) {', '.join(unknown)}; known: {', '.join(FIELDS)}")
     today = today or dt.datetime.now(dt.UTC).date()
-    latest = _latest_passed_calibration_run(store, device)
+    latest, unreachable = _latest_in_the_lab(store, device)
     if latest is None:
         problem = f"device {device} has no passed stage-1 calibration in this database"
+        if unreachable is not None:
+            problem = (
+                f"device {device} has no passed stage-1 calibration in this station's journal, and the lab's "
+                f"server, which may hold one made on another bench, cannot be reached ({unreachable})"
+            )
         if reason is None:
             raise CalibrationRefused(f"{problem}: run stage 1 first, or override with a written reason")
-        return CalibrationInForce(None, None, _nominal(wanted, parameters, problem), reason)
+        return CalibrationInForce(None, None, _nominal(wanted, parameters, problem), reason, unreachable)
     run_id, created = latest
     values = recorded_values(store, run_id)
     missing = sorted(wanted - set(values))
@@ -125,8 +158,8 @@ def calibration_for(
         )
         if reason is None:
             raise CalibrationRefused(f"{problem}: calibrate it again, or override with a written reason")
-        return CalibrationInForce(run_id, created, {k: values[k] for k in wanted}, reason)
-    return CalibrationInForce(run_id, created, {k: values[k] for k in wanted})
+        return CalibrationInForce(run_id, created, {k: values[k] for k in wanted}, reason, unreachable)
+    return CalibrationInForce(run_id, created, {k: values[k] for k in wanted}, unreachable=unreachable)
 
 
 def values_of_run(

@@ -171,6 +171,8 @@ class Session:
         warnings = overdue_warnings(self.bench.station, names)
         if calibration is not None and calibration.override is not None:
             warnings.append(said("engine.calibration_overridden", reason=operator_words(calibration.override)))
+        if calibration is not None and (note := calibration.note()) is not None:
+            warnings.append(note)
         for what in warnings:
             warning, warning_said = said_in(what, lang)
             self.store.log(run_id, "warning", warning, said=warning_said)

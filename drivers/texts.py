@@ -572,6 +572,12 @@ TEXTS: dict[str, dict[str, str]] = {
         "ru": "правила калибровки отменены оператором: {reason}",
         "en": "calibration rules overridden by the operator: {reason}",
     },
+    "engine.calibration_journal_only": {
+        "ru": "сервер лаборатории недоступен: калибровка взята из журнала этой станции (прогон {run}), "
+        "калибровки, выполненные на других стендах, не просмотрены",
+        "en": "the lab's server cannot be reached: the calibration is the latest in this station's journal "
+        "(run {run}); calibrations made on other benches were not looked at",
+    },
     "engine.warning": {"ru": "ВНИМАНИЕ: {warning}", "en": "WARNING: {warning}"},
     # why a series' harmonic fit gave no εN (app.steps.series, app.maths.harmonic)
     "harmonic.failed": {"ru": "гармонический МНК не дал εN: {detail}", "en": "the harmonic fit gave no εN: {detail}"},

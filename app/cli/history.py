@@ -3,16 +3,20 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import datetime as dt
 import json
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 from app.cli.arguments import add_db, existing_database
 from app.errors import NpoError
+from app.storage.connection import StorageError, connect, is_server
 from app.storage.history import CalibrationEntry, Period, calibration_history, run_history
+from app.storage.journal import Backlog
 from app.storage.store import RUN_STATUSES, Store
 from drivers.texts import DEFAULT_LANG
 from drivers.vocabulary import QUANTITIES, SENSORS
@@ -70,6 +74,12 @@ def _common(parser: argparse.ArgumentParser, *, formats: bool = True) -> None:
             "--format", choices=("table", "csv", "json"), default="table", help="table, csv or json (default table)"
         )
     add_db(parser, writes=False)
+    parser.add_argument(
+        "--journal",
+        metavar="FILE",
+        help="with --db URL: a station's journal, whose history is shown when the server cannot be reached "
+        "(with a note saying so)",
+    )
 
 
 def _sensor_filters(parser: argparse.ArgumentParser) -> None:
@@ -104,7 +114,30 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 def _open(args: argparse.Namespace) -> Store:
-    return Store(existing_database(args.db), create=False)
+    """The database to read: the lab's server, or with ``--journal`` the station's journal when the
+    server cannot be reached, said on stderr; records the journal holds unforwarded are named."""
+    location = existing_database(args.db)
+    if args.journal is None:
+        return Store(location, create=False)
+    journal = Path(args.journal)
+    if not is_server(location):
+        raise NpoError(f"--journal {journal} goes with --db postgresql://…, the lab's server")
+    if not journal.exists():
+        raise NpoError(f"{journal}: no such journal")
+    try:
+        server = Store(location)
+    except StorageError as error:
+        print(
+            f"npo: the lab's server cannot be reached ({error}): the history of this station's journal "
+            f"{journal} only, not the lab's",
+            file=sys.stderr,
+        )
+        return Store(journal, create=False)
+    with contextlib.closing(connect(journal, create=False)) as conn:
+        held = Backlog(conn).count()
+    if held:
+        print(f"npo: {held} records held in {journal} are not on the server yet (npo sync)", file=sys.stderr)
+    return server
 
 
 def _cell(value: Any) -> str:

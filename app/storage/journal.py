@@ -303,7 +303,7 @@ class Batch:
         self.server = server
         self.conn = conn
         self.rows = rows
-        self.ids = Ids(journal, {})
+        self.ids = Ids(journal, {}, conn)
         self.results: dict[int, int | None] = self._receipts()
         self.steps: list[tuple[Any, StepEntry]] = []
 
@@ -395,9 +395,28 @@ class Batch:
 class Ids:
     """The server's ids of the journal's rows: learned in this batch, else from the forwarded records."""
 
-    def __init__(self, journal: Connection, learned: dict[tuple[str, int], int]) -> None:
+    def __init__(self, journal: Connection, learned: dict[tuple[str, int], int], server: Connection) -> None:
         self.journal = journal
         self.learned = learned
+        self.on_server = server
+
+    def run(self, local_id: int | None) -> int | None:
+        """A run's id on the server: the journal's own runs by their records, a run the journal copied
+        from the server (`app.storage.lab`) by its UUID."""
+        if local_id is None:
+            return None
+        own = self.journal.execute(
+            "SELECT 1 FROM journal WHERE operation = 'create_run' AND local_id = ?", (local_id,)
+        ).fetchone()
+        if own is not None:
+            return self.server("create_run", local_id)
+        row = self.on_server.execute(
+            "SELECT s.id FROM runs s WHERE s.run_uuid = ?",
+            (self.journal.execute("SELECT run_uuid FROM runs WHERE id = ?", (local_id,)).fetchone()[0],),
+        ).fetchone()
+        if row is None:
+            raise StorageError(f"the journal's run {local_id} is neither its own nor on the server")
+        return int(row[0])
 
     def server(self, operation: str, local_id: int | None) -> int | None:
         if local_id is None:
@@ -418,7 +437,7 @@ def _apply(ids: Ids, server: Store, operation: str, payload: dict[str, Any]) -> 
     if operation == "create_run":
         data = dict(payload["info"])
         data["parent_run_id"] = ids.server("create_run", data["parent_run_id"])
-        data["calibration_run_id"] = ids.server("create_run", data["calibration_run_id"])
+        data["calibration_run_id"] = ids.run(data["calibration_run_id"])
         data["includes"] = tuple(IncludedProcedure(**included) for included in data.get("includes", ()))
         return server.create_run(RunInfo(**data), [InstrumentInfo(**i) for i in payload["instruments"]])
     run_id = ids.server("create_run", payload["run"])

@@ -1,0 +1,76 @@
+"""One lab of journaled stations (issue 16): a device calibrated on one bench is found for stage 3 on
+another through the lab's server, the journal's own calibration is taken, and said so, when the server
+cannot be reached; `npo history --journal` reads the server, or the journal with a note."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from support.postgres import Cluster
+from support.sim_campaign import stage_run
+
+from app.calibration_chain import CalibrationRefused, recorded_values
+from app.cli.main import main
+from app.storage.journal import JournaledStore
+from app.storage.store import Store
+
+SMALL = {"psi_values": [90], "theta_values": [0], "phi_values": [15]}
+
+
+def on_server(url: str, run_uuid: str) -> int:
+    with Store(url) as server:
+        return int(server.conn.execute("SELECT id FROM runs WHERE run_uuid = ?", (run_uuid,)).fetchone()[0])
+
+
+def test_stage_3_on_one_bench_takes_the_calibration_made_on_another_and_without_the_server_its_journals(
+    postgres: Cluster, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    url = postgres.new_database()
+    with JournaledStore(tmp_path / "a.sqlite", url, "bench-a") as bench_a:
+        stage1 = stage_run(bench_a, tmp_path, "stage1_calibration", device="SN-AB", seed=6)
+        stage1_uuid = bench_a.run_row(stage1)["run_uuid"]
+    journal_b = tmp_path / "b.sqlite"
+    with JournaledStore(journal_b, url, "bench-b") as bench_b:
+        stage3 = stage_run(bench_b, tmp_path, "stage3_kpa5", device="SN-AB", seed=6, parameters=SMALL)
+        taken = bench_b.run_row(bench_b.run_row(stage3)["calibration_run_id"])
+        assert (taken["run_uuid"], taken["station_id"], taken["status"]) == (stage1_uuid, "bench-a", "passed")
+        assert not [line for line in bench_b.show_run(stage3)["log"] if "cannot be reached" in line["message"]]
+        stage3_uuid = bench_b.run_row(stage3)["run_uuid"]
+        copied_values = recorded_values(bench_b, taken["id"])
+    with Store(url) as server:
+        assert server.run_row(on_server(url, stage3_uuid))["calibration_run_id"] == on_server(url, stage1_uuid)
+        assert recorded_values(server, on_server(url, stage1_uuid)) == copied_values
+        assert len(copied_values) == 8
+        runs = sorted((r["station_id"], r["procedure"]) for r in server.list_runs())
+        assert runs == [("bench-a", "stage1_calibration"), ("bench-b", "stage3_kpa5")], "the copy is not forwarded"
+
+    assert main(["history", "calibrations", "--format", "json", "--db", url, "--journal", str(journal_b)]) == 0
+    captured = capsys.readouterr()
+    assert {(e["station_id"], e["run_id"]) for e in json.loads(captured.out)} == {
+        ("bench-a", on_server(url, stage1_uuid))
+    }
+    assert "cannot be reached" not in captured.err
+
+    postgres.stop()
+    try:
+        with JournaledStore(journal_b, url, "bench-b") as bench_b:
+            again = stage_run(bench_b, tmp_path, "stage3_kpa5", device="SN-AB", seed=7, parameters=SMALL)
+            assert bench_b.run_row(again)["calibration_run_id"] == taken["id"]
+            warnings = [line["message"] for line in bench_b.show_run(again)["log"] if line["kind"] == "warning"]
+            assert any("сервер лаборатории недоступен" in message for message in warnings), warnings
+            with pytest.raises(CalibrationRefused, match="no passed stage-1 calibration in this station's journal"):
+                stage_run(bench_b, tmp_path, "stage3_kpa5", device="SN-ELSEWHERE", seed=7, parameters=SMALL)
+        assert main(["history", "calibrations", "--format", "json", "--db", url, "--journal", str(journal_b)]) == 0
+        captured = capsys.readouterr()
+        assert "the lab's server cannot be reached" in captured.err
+        assert f"the history of this station's journal {journal_b} only" in captured.err
+        assert {(e["station_id"], e["run_id"]) for e in json.loads(captured.out)} == {("bench-a", taken["id"])}
+    finally:
+        postgres.restart()
+    assert main(["sync", "--journal", str(journal_b), "--db", url]) == 0
+    with Store(journal_b) as journal:
+        again_uuid = journal.run_row(again)["run_uuid"]
+    with Store(url) as server:
+        assert server.run_row(on_server(url, again_uuid))["calibration_run_id"] == on_server(url, stage1_uuid)
