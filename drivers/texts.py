@@ -670,6 +670,12 @@ TEXTS: dict[str, dict[str, str]] = {
         "en": "; signed by «{signer}» (detached CMS: {signature})",
     },
     "issued.signed_pades": {"ru": "; подписан «{signer}» (PAdES)", "en": "; signed by «{signer}» (PAdES)"},
+    "issued.provisional": {
+        "ru": "{path}: ПРЕДВАРИТЕЛЬНЫЙ протокол ({protocol_lang}, {format}) по журналу станции, без номера, не выпущен "
+        "и не подписан: выпускается после синхронизации журнала с сервером лаборатории",
+        "en": "{path}: a PROVISIONAL protocol ({protocol_lang}, {format}) from the station's journal, not numbered, "
+        "neither issued nor signed: it is issued once the journal is synchronised with the lab's server",
+    },
     # the demo's own lines (app.cli.demo)
     "demo.started": {
         "ru": "кампания, прогон {run}, на имитаторе: этапы 1, 2 и 3 для прибора {device} (начальное значение ГСЧ {seed})",

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from app.cli.arguments import add_db, existing_database, run_language
 from app.errors import NpoError
+from app.storage.connection import is_server
 from app.storage.store import Store
 
 if TYPE_CHECKING:
@@ -54,6 +56,13 @@ def register(commands: argparse._SubParsersAction) -> None:
         help="with --verify: trust this certificate (default: the station's, $NPO_SIGNING_CERT, else the one "
         "recorded at issue)",
     )
+    report.add_argument(
+        "--journal",
+        metavar="FILE",
+        help="with --db URL: a station's journal, and RUN_IDs are its own (as npo run printed them): the protocol "
+        "is issued from the server once the server holds every record of the runs (the journal is forwarded "
+        "first), else written from the journal marked provisional, with no number",
+    )
     add_db(report, writes=False)
     report.set_defaults(handler=_report)
 
@@ -78,7 +87,52 @@ def _verify(store: Store, args: argparse.Namespace) -> int:
     return 0
 
 
+def _from_journal(args: argparse.Namespace) -> int:
+    """``--journal``: issued from the server, or provisional from the journal (app.reports.journaled)."""
+    from app.reports.journaled import protocols_of_journal
+    from app.reports.signing import configured_signer
+
+    location = existing_database(args.db)
+    if not is_server(location):
+        raise NpoError(f"--journal {args.journal} goes with --db postgresql://…, the lab's server")
+    if args.verify or args.certificate:
+        raise NpoError("--verify checks a file of record against the server: give it without --journal")
+    if not args.run_ids:
+        raise NpoError("give the run ids of the protocol (the journal's, as npo run printed them)")
+    study = None
+    if args.study:
+        from app.study.export import load_study
+
+        study = load_study(args.study)
+    made = protocols_of_journal(
+        Path(args.journal),
+        str(location),
+        args.run_ids,
+        args.out,
+        _langs(args),
+        _formats(args),
+        study=study,
+        signer=configured_signer(_signing_files(args.station)),
+        issued_by=args.by,
+    )
+    if made.provisional_because is not None:
+        print(f"npo: {made.provisional_because}: the protocol is provisional, from the journal", file=sys.stderr)
+    for item in made.written:
+        print(item.describe())
+    return 0
+
+
+def _formats(args: argparse.Namespace) -> tuple[str, ...]:
+    return ("html", "pdf") if args.format == "both" else (args.format,)
+
+
+def _langs(args: argparse.Namespace) -> tuple[str, ...]:
+    return tuple(dict.fromkeys(args.lang)) if args.lang else ("ru", "en")
+
+
 def _report(args: argparse.Namespace) -> int:
+    if args.journal:
+        return _from_journal(args)
     with Store(existing_database(args.db), create=False) as store:
         if args.verify:
             return _verify(store, args)
@@ -96,10 +150,8 @@ def _report(args: argparse.Namespace) -> int:
             from app.study.export import load_study
 
             study = load_study(args.study)
-        formats = ("html", "pdf") if args.format == "both" else (args.format,)
-        langs = tuple(dict.fromkeys(args.lang)) if args.lang else ("ru", "en")
         issued = issue_protocols(
-            store, args.run_ids, args.out, langs, formats, study=study, signer=signer, issued_by=args.by
+            store, args.run_ids, args.out, _langs(args), _formats(args), study=study, signer=signer, issued_by=args.by
         )
         terminal = args.lang[0] if args.lang else run_language(None)  # the first protocol's, else the default
         for item in issued:

@@ -10,6 +10,10 @@ in both formats at once, so a format asked for later is the one of the same revi
 
 Who issues is never part of the content (it would make every user's rendering a revision of its own);
 the record and the signature's reason hold it.
+
+A provisional protocol (`provisional_protocols`) is none of this: rendered from a station's journal
+while the lab's server cannot be reached, it takes no number, is recorded nowhere and signed by no one,
+and says so on every page (app.reports.journaled).
 """
 
 from __future__ import annotations
@@ -227,4 +231,51 @@ def issue_protocols(
                     edition.signer,
                 )
             )
+    return written
+
+
+@dataclass(frozen=True)
+class Provisional:
+    """A provisional protocol written (`provisional_protocols`)."""
+
+    path: Path
+    lang: str
+    format: str
+
+    def describe(self, lang: str = "en") -> str:
+        return text("issued.provisional", lang, path=self.path, protocol_lang=self.lang, format=self.format)
+
+
+def provisional_protocols(
+    journal: Store,
+    run_ids: Sequence[int],
+    out_dir: str | Path,
+    langs: Sequence[str] = ("ru", "en"),
+    formats: Sequence[str] = FORMATS,
+    today: dt.date | None = None,
+    study: StudyResult | None = None,
+) -> list[Provisional]:
+    """The protocol of ``run_ids`` (the journal's ids) rendered from a station's journal, marked
+    provisional, not numbered and not recorded: files named ``provisional-STATION-RUN``, never a
+    protocol's number."""
+    for fmt in formats:
+        if fmt not in FORMATS:
+            raise ValueError(f"format {fmt!r} is not html or pdf")
+    stage_ids = stage_run_ids(journal, run_ids)
+    first = journal.run_row(min(run_ids))
+    station_id = first["station_id"] or "station"
+    issued = (today or dt.datetime.now(dt.UTC).date()).isoformat()
+    record = ProtocolRecord(0, "", issued, tuple(stage_ids), provisional=True, station_id=station_id)
+    protocol = build(journal, record)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    stem = f"provisional-{station_id}-{first['run_uuid'][:8]}"
+    written = []
+    for lang in langs:
+        html = _render(protocol, record, lang, study)
+        for fmt in formats:
+            path = out / f"{stem}.{lang}.{fmt}"
+            data = html if fmt == "html" else render_pdf(html, issued, f"{stem}/{lang}")
+            path.write_bytes(data)
+            written.append(Provisional(path, lang, fmt))
     return written

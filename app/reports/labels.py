@@ -236,6 +236,15 @@ _LABELS: dict[str, dict[str, str]] = {
             "Не подписан электронной подписью: при выпуске ключ подписи лаборатории не был задан. Подлинность "
             "файла подтверждает только запись о выпуске в базе данных лаборатории (npo report --verify)."
         ),
+        "provisional_title": "Предварительный протокол испытаний, без номера",
+        "provisional_mark": "ПРЕДВАРИТЕЛЬНЫЙ",
+        "provisional_note": (
+            "Предварительный протокол: составлен по журналу станции, когда сервер лаборатории был недоступен. "
+            "Номер лаборатории ему не присвоен; он не выпущен, не подписан, и ссылаться на него нельзя. Номера "
+            "прогонов в нём — номера журнала станции. Протокол выпускается после синхронизации журнала с сервером "
+            "(npo sync, затем npo report)."
+        ),
+        "provisional_station": "Станция",
     },
     "en": {
         "doc_title": "Test report",
@@ -456,6 +465,15 @@ _LABELS: dict[str, dict[str, str]] = {
             "Not signed electronically: no signing key of the laboratory was configured at its issue. Only the "
             "record of issue in the laboratory's database vouches for this file (npo report --verify)."
         ),
+        "provisional_title": "Provisional test report, not numbered",
+        "provisional_mark": "PROVISIONAL",
+        "provisional_note": (
+            "Provisional: made from the station's journal while the laboratory's server could not be reached. "
+            "No laboratory number is taken for it; it is neither issued nor signed, and is not to be cited. Its "
+            "run numbers are the station journal's. The protocol is issued once the journal is synchronised with "
+            "the server (npo sync, then npo report)."
+        ),
+        "provisional_station": "Station",
     },
 }
 

@@ -46,6 +46,10 @@ class ProtocolRecord:
     signer: str | None = None
     """The subject of the certificate this edition is signed with; None: issued unsigned."""
     certificate_sha256: str | None = None
+    provisional: bool = False
+    """Made from a station's journal, the lab's server unreachable: no number, never issued."""
+    station_id: str | None = None
+    """The station whose journal a provisional protocol was made from."""
 
     @property
     def file_stem(self) -> str:

@@ -194,10 +194,15 @@ class JournaledStore(Store):
 
     def server_run_id(self, run_id: int) -> int | None:
         """The run's id on the server, once its creation is forwarded."""
-        row = self.conn.execute(
-            "SELECT server_id FROM journal WHERE operation = 'create_run' AND local_id = ?", (run_id,)
-        ).fetchone()
-        return None if row is None or row[0] is None else int(row[0])
+        return server_run_id(self.conn, run_id)
+
+
+def server_run_id(journal: Connection, run_id: int) -> int | None:
+    """The id on the server of the journal's run ``run_id``, once its creation is forwarded."""
+    row = journal.execute(
+        "SELECT server_id FROM journal WHERE operation = 'create_run' AND local_id = ?", (run_id,)
+    ).fetchone()
+    return None if row is None or row[0] is None else int(row[0])
 
 
 def station_store(
@@ -258,6 +263,16 @@ class Backlog:
 
     def count(self) -> int:
         return int(self.journal.execute("SELECT COUNT(*) FROM journal WHERE forwarded IS NULL").fetchone()[0])
+
+    def of_runs(self, run_uuids: Iterable[str]) -> int:
+        """How many records of these runs are held."""
+        uuids = sorted(set(run_uuids))
+        marks = ", ".join("?" for _ in uuids)
+        return int(
+            self.journal.execute(
+                f"SELECT COUNT(*) FROM journal WHERE forwarded IS NULL AND run_uuid IN ({marks})", uuids
+            ).fetchone()[0]
+        )
 
     def by_run(self) -> list[tuple[str, str, int]]:
         """(station id, run UUID, records held) of each run with records held, in order."""

@@ -1,10 +1,13 @@
 """One lab of journaled stations (issue 16): a device calibrated on one bench is found for stage 3 on
 another through the lab's server, the journal's own calibration is taken, and said so, when the server
-cannot be reached; `npo history --journal` reads the server, or the journal with a note."""
+cannot be reached; `npo history --journal` reads the server, or the journal with a note; `npo report
+--journal` writes a provisional protocol while the server is stopped, and issues it once it is back."""
 
 from __future__ import annotations
 
 import json
+import re
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -74,3 +77,67 @@ def test_stage_3_on_one_bench_takes_the_calibration_made_on_another_and_without_
         again_uuid = journal.run_row(again)["run_uuid"]
     with Store(url) as server:
         assert server.run_row(on_server(url, again_uuid))["calibration_run_id"] == on_server(url, stage1_uuid)
+
+
+def pdf_pages(path: Path) -> list[str]:
+    text = subprocess.run(["pdftotext", "-layout", str(path), "-"], capture_output=True, text=True, check=True).stdout
+    return [page for page in text.split("\f") if page.strip()]
+
+
+def test_without_the_server_a_journaled_station_writes_a_provisional_protocol_then_the_issued_one(
+    postgres: Cluster, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    url = postgres.new_database()
+    journal = tmp_path / "bench-p.sqlite"
+    run = ["run", "stage1_calibration", "--sim", "--operator-sim", "--device", "SN-P", "--operator", "Petrov"]
+    postgres.stop()
+    try:
+        assert main([*run, "--quiet", "--db", url, "--station-id", "bench-p", "--journal", str(journal)]) == 0
+        out = capsys.readouterr().out
+        run_id = re.search(r"^run (\d+) started", out, flags=re.MULTILINE)
+        assert run_id, out
+        assert f"its protocol: npo report {run_id.group(1)} --journal {journal} --db {url}" in out
+        provisional = tmp_path / "provisional"
+        report = ["report", run_id.group(1), "--journal", str(journal), "--db", url]
+        assert main([*report, "--out", str(provisional)]) == 0
+        captured = capsys.readouterr()
+        assert "the lab's server cannot be reached" in captured.err
+        assert "the protocol is provisional, from the journal" in captured.err
+        files = sorted(path.name for path in provisional.iterdir())
+        assert len(files) == 4 and all(
+            re.fullmatch(r"provisional-bench-p-[0-9a-f]{8}\.(ru|en)\.(html|pdf)", f) for f in files
+        )
+        assert captured.out.count("PROVISIONAL protocol") == 4
+        for lang, mark, title in (
+            ("ru", "ПРЕДВАРИТЕЛЬНЫЙ", "Предварительный протокол испытаний, без номера"),
+            ("en", "PROVISIONAL", "Provisional test report, not numbered"),
+        ):
+            (html,) = provisional.glob(f"*.{lang}.html")
+            page = html.read_text(encoding="utf-8")
+            assert f'<div class="watermark">{mark}</div>' in page and f"<title>{title}</title>" in page
+            assert not re.search(r"NPO-\d{4}-\d{4}", page), "no lab number"
+            (pdf,) = provisional.glob(f"*.{lang}.pdf")
+            pages = pdf_pages(pdf)
+            assert len(pages) > 1 and all(title in text for text in pages), "the running header of every page"
+        with Store(journal) as kept:
+            assert kept.conn.execute("SELECT COUNT(*) FROM protocols").fetchone()[0] == 0, "nothing recorded"
+    finally:
+        postgres.restart()
+
+    issued = tmp_path / "issued"
+    assert main([*report, "--out", str(issued), "--format", "html"]) == 0
+    captured = capsys.readouterr()
+    assert "provisional" not in captured.err
+    number = re.search(r"NPO-\d{4}-0001", captured.out)
+    assert number, captured.out
+    assert sorted(path.name for path in issued.iterdir()) == [
+        f"{number.group(0)}.en.html",
+        f"{number.group(0)}.ru.html",
+    ]
+    page = (issued / f"{number.group(0)}.en.html").read_text(encoding="utf-8")
+    assert "PROVISIONAL" not in page and "watermark" not in page
+    with Store(url) as server, Store(journal) as kept:
+        run_uuid = kept.run_row(int(run_id.group(1)))["run_uuid"]
+        (record,) = server.conn.execute("SELECT number, run_ids FROM protocols").fetchall()
+        assert record[0] == number.group(0)
+        assert record[1] == str(on_server(url, run_uuid))

@@ -18,7 +18,7 @@ LATIN_IN_RUSSIAN = {
     "OX", "OY", "OZ", "XZ", "YZ", "SA1", "K_a", "g0", "sin", "cos", "tg", "Guide",
     # standards, formats and the commands a text names
     "ISO", "IEC", "ILAC", "G8", "GUM", "JCGM", "WGS", "PDF", "HTML", "PAdES", "CMS", "SHA", "p7s", "YAML", "CSV", "A", "B",
-    "npo", "report", "verify", "users", "add", "serve", "Enter", "Ctrl", "C", "HP", "rev", "TLS",
+    "npo", "report", "verify", "users", "add", "serve", "sync", "Enter", "Ctrl", "C", "HP", "rev", "TLS",
     # the protocol numbers, Latin in both languages (NPO-2026-0001)
     "NPO",
 }  # fmt: skip
