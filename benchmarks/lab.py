@@ -25,7 +25,7 @@ from benchmarks.common import Figure
 STEPS = 300
 MEASUREMENTS = 10
 READINGS = 100
-ROUNDS = 3
+ROUNDS = 5
 
 
 def _info() -> object:
