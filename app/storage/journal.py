@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import functools
 import json
 import sqlite3
 import threading
@@ -355,7 +356,7 @@ class Batch:
                 self.steps.append((row, self._step(row, payload)))
                 continue
             self._flush()
-            self.server.clock = lambda at=str(row["at"]): at
+            self.server.clock = functools.partial(str, row["at"])
             try:
                 self._learn(row, _apply(self.ids, self.server, row["operation"], payload))
             finally:

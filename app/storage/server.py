@@ -121,7 +121,7 @@ class ServerConnection:
         try:
             with self.raw.cursor() as cursor:
                 cursor.executemany(_dialect(sql), [tuple(row) for row in rows], returning=True)
-                return [int(result.fetchone()[0]) for result in cursor.results()]
+                return [int(row[0]) for result in cursor.results() if (row := result.fetchone()) is not None]
         except psycopg.Error as error:
             raise _translated(error) from None
 

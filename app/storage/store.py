@@ -226,7 +226,12 @@ def insert_steps(conn: Connection, entries: Sequence[StepEntry], clock: Callable
         ],
     )
     devices: dict[str, int] = {}
-    measurements, readings, events, calibrations, log, states = [], [], [], [], [], []
+    measurements: list[tuple[Any, ...]] = []
+    readings: list[tuple[Any, ...]] = []
+    events: list[tuple[Any, ...]] = []
+    calibrations: list[tuple[Any, ...]] = []
+    log: list[tuple[Any, ...]] = []
+    states: list[tuple[Any, ...]] = []
     for entry, step_id, at in zip(entries, step_ids, times):
         record = entry.record
         measurements += [
