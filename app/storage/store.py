@@ -235,7 +235,9 @@ def insert_steps(conn: Connection, entries: Sequence[StepEntry], clock: Callable
     for entry, step_id, at in zip(entries, step_ids, times):
         record = entry.record
         measurements += [
-            (step_id, m.name, m.value, m.text, m.unit, m.low, m.high, m.verdict) for m in record.measurements
+            (step_id, m.name, m.value, m.text, m.unit, m.low, m.high, m.verdict)
+            + (m.expanded_uncertainty, m.coverage_factor, m.decision_rule, m.rule_origin, m.limit_source)
+            for m in record.measurements
         ]
         for channel, values in record.readings.items():
             readings += zip(repeat(step_id), repeat(channel), count(), values)
@@ -263,7 +265,11 @@ def insert_steps(conn: Connection, entries: Sequence[StepEntry], clock: Callable
                 )
             )
     insert_rows(
-        conn, "measurements", ("step_id", "name", "value", "text", "unit", "low", "high", "verdict"), measurements
+        conn,
+        "measurements",
+        ("step_id", "name", "value", "text", "unit", "low", "high", "verdict", "expanded_uncertainty")
+        + ("coverage_factor", "decision_rule", "rule_origin", "limit_source"),
+        measurements,
     )
     insert_rows(conn, "readings", ("step_id", "channel", "seq", "value"), readings)
     insert_rows(conn, "series_events", ("step_id", "seq", "direction", "slope", "angle_deg"), events)
