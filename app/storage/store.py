@@ -209,7 +209,7 @@ def insert_steps(conn: Connection, entries: Sequence[StepEntry], clock: Callable
     step_ids = inserted_ids(
         conn,
         "steps",
-        ("run_id", "path", "kind", "attempt", "state", "started", "finished", "note", "error"),
+        ("run_id", "path", "kind", "attempt", "state", "started", "finished", "note", "error", "note_said"),
         [
             (
                 entry.run_id,
@@ -221,6 +221,7 @@ def insert_steps(conn: Connection, entries: Sequence[StepEntry], clock: Callable
                 at,
                 entry.record.note,
                 entry.record.error,
+                entry.record.note_said or None,
             )
             for entry, at in zip(entries, times)
         ],
@@ -252,7 +253,7 @@ def insert_steps(conn: Connection, entries: Sequence[StepEntry], clock: Callable
                 (entry.run_id, step_id, device_id, c.sensor, c.quantity, c.phase, c.value, c.unit, c.uncertainty, at)
                 for c in record.calibrations
             ]
-        log += [(entry.run_id, step_id, kind, message, at) for kind, message in record.log]
+        log += [(entry.run_id, step_id, kind, message, at, said or None) for kind, message, said in record.log]
         if record.established is not None:
             state = record.established
             states.append(
@@ -279,7 +280,7 @@ def insert_steps(conn: Connection, entries: Sequence[StepEntry], clock: Callable
         ("run_id", "step_id", "device_id", "sensor", "quantity", "phase", "value", "unit", "uncertainty", "created"),
         calibrations,
     )
-    insert_rows(conn, "run_log", ("run_id", "step_id", "kind", "message", "at"), log)
+    insert_rows(conn, "run_log", ("run_id", "step_id", "kind", "message", "at", "said"), log)
     insert_rows(conn, "step_states", ("step_id", "key", "instrument", "lasting", "state_json"), states)
     return step_ids
 

@@ -218,7 +218,7 @@ def step(n: int) -> StepRecord:
         readings={"voltmeter_x": [n + k / 100 for k in range(5)], "voltmeter_y": [-n - k / 100 for k in range(4)]},
         events=[("fwd", "up", 10.0 * n), ("rev", "down", -10.0 * n)],
         calibrations=[Calibration("dus_x", "zero", n / 1000, "V", 1e-5)],
-        log=[("note", f"log of step {n}")],
+        log=[("note", f"log of step {n}", "")],
         established=Established("sa1", "sa1", bool(n % 2), {"n": n}),
     )
 
