@@ -642,6 +642,10 @@ TEXTS: dict[str, dict[str, str]] = {
     "terminal.not_passed": {"ru": "  не пройдены: {paths}", "en": "  not passed: {paths}"},
     "terminal.results": {"ru": "  результаты: {db} ({command})", "en": "  results: {db} ({command})"},
     "terminal.on_server": {"ru": "  на сервере {server}: прогон {run}", "en": "  on the server {server}: run {run}"},
+    "terminal.protocol_of_journal": {
+        "ru": "  протокол: {command} (выпускается с сервера, когда на нём весь прогон, иначе предварительный по журналу)",
+        "en": "  its protocol: {command} (issued from the server once it holds the run, else provisional from the journal)",
+    },
     "terminal.held": {
         "ru": "  ещё не на сервере {server}: хранится в журнале ({command})",
         "en": "  not yet on the server {server}: held in the journal ({command})",

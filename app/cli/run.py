@@ -197,10 +197,8 @@ def _summary(store: Store, run_id: int) -> None:
             if on_server is not None
             else text("terminal.held", lang, server=server, command="npo sync")
         )
-        print(
-            f"  its protocol: npo report {run_id} --journal {store.path} --db {shown(store.server)} (issued from the "
-            "server once it holds the run, else provisional from the journal)"
-        )
+        command = f"npo report {run_id} --journal {store.path} --db {server}"
+        print(text("terminal.protocol_of_journal", lang, command=command))
 
 
 def results_store(args: argparse.Namespace, *, writes: bool) -> Store:

@@ -90,6 +90,7 @@ def test_without_the_server_a_journaled_station_writes_a_provisional_protocol_th
     url = postgres.new_database()
     journal = tmp_path / "bench-p.sqlite"
     run = ["run", "stage1_calibration", "--sim", "--operator-sim", "--device", "SN-P", "--operator", "Petrov"]
+    run += ["--lang", "en"]
     postgres.stop()
     try:
         assert main([*run, "--quiet", "--db", url, "--station-id", "bench-p", "--journal", str(journal)]) == 0
