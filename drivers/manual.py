@@ -7,7 +7,7 @@ attribute so the uncertainty budget can use it.
 
 The questions carry these keys, by which a simulated operator answers: ``gyrocompass.azimuth``;
 ``stand.set`` (confirm), then ``stand.psi``, ``stand.theta``, ``stand.phi`` (vernier readings);
-``quadrant.angle``; ``dividing_head.spindle``, ``dividing_head.mount``, ``dividing_head.angle``
+``quadrant.angle`` (``quadrant.angle.xz``, ``quadrant.angle.yz`` in a plane); ``dividing_head.spindle``, ``dividing_head.mount``, ``dividing_head.angle``
 (confirm), then ``dividing_head.reading``; ``dus_conditions.set`` (confirm), then
 ``dus_conditions.delay_s``, ``dus_conditions.noise_v``; ``trim.<resistor>`` (confirm).
 """
@@ -20,7 +20,16 @@ from drivers.angles import format_dms
 from drivers.operator import OperatorAbort, limits_text, shown_number
 from drivers.protocols import Operator, StandPosition
 from drivers.texts import LANGS, Lang, Said, quantity, said, term, text
-from drivers.vocabulary import POINTINGS, SENSORS, SPINDLES, Pointing, Sensor, Spindle
+from drivers.vocabulary import (
+    POINTINGS,
+    QUADRANT_PLANES,
+    SENSORS,
+    SPINDLES,
+    Pointing,
+    QuadrantPlane,
+    Sensor,
+    Spindle,
+)
 
 PSI_RANGE_DEG = (0.0, 360.0)
 THETA_RANGE_DEG = (-40.0, 40.0)
@@ -226,11 +235,20 @@ class ManualQuadrant(_ManualInstrument):
         super().__init__(name, operator, serial=serial, lang=lang)
         self.accuracy_arcsec, self.range_deg = accuracy_arcsec, range_deg
 
-    def read_angle_deg(self, subject: str | None = None) -> float:
-        """The quadrant reading; ``subject`` names what is measured (e.g. "the spindle") in the prompt."""
+    def read_angle_deg(self, subject: str | None = None, plane: QuadrantPlane | None = None) -> float:
+        """The quadrant reading; ``subject`` names what is measured (e.g. "the spindle") in the prompt,
+        ``plane`` the device's plane the quadrant is laid in (``xz``, ``yz``), asked by its own key
+        (``quadrant.angle.xz``) so the two readings of a verticality are told apart."""
+        if plane is not None and plane not in QUADRANT_PLANES:
+            raise ValueError(
+                f"{self.name}: the quadrant is laid in the plane {' or '.join(QUADRANT_PLANES)}, not {plane!r}"
+            )
         shown = term("subject", subject, self.lang) if subject else None
         prompt = self._text("quadrant_of", subject=shown) if shown else self._text("quadrant")
-        return self.operator.ask_angle(prompt, *self.range_deg, key="quadrant.angle")
+        if plane is None:
+            return self.operator.ask_angle(prompt, *self.range_deg, key="quadrant.angle")
+        prompt = self._text("quadrant_plane", reading=prompt, plane=plane.upper())
+        return self.operator.ask_angle(prompt, *self.range_deg, key=f"quadrant.angle.{plane}")
 
 
 class ManualDividingHead(_ManualInstrument):

@@ -13,7 +13,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal, Protocol, runtime_checkable
 
-from drivers.vocabulary import Pointing, Sa1Position, Sensor, Spindle
+from drivers.vocabulary import Pointing, QuadrantPlane, Sa1Position, Sensor, Spindle
 
 Direction = Literal["fwd", "rev"]
 Slope = Literal["up", "down"]
@@ -153,7 +153,8 @@ class Stand(Identified, Closable, Protocol):
 class Quadrant(Identified, Closable, Protocol):
     """The optical quadrant: a deviation from the vertical or the level."""
 
-    def read_angle_deg(self, subject: str | None = None) -> float: ...
+    def read_angle_deg(self, subject: str | None = None, plane: QuadrantPlane | None = None) -> float:
+        """The reading; ``plane`` (the device's XZ or YZ) where the quadrant is laid in one."""
 
 
 @runtime_checkable

@@ -122,6 +122,9 @@ TERMS: dict[str, dict[str, dict[str, str]]] = {
             "arcmin": "′",
             "arcsec": "″",
             "turn": "об.",
+            "°C": "°C",
+            "kPa": "кПа",
+            "%": "%",
             "": "",
         },
         "en": {
@@ -136,6 +139,9 @@ TERMS: dict[str, dict[str, dict[str, str]]] = {
             "arcmin": "′",
             "arcsec": "″",
             "turn": "turns",
+            "°C": "°C",
+            "kPa": "kPa",
+            "%": "%",
             "": "",
         },
     },
@@ -451,6 +457,22 @@ TEXTS: dict[str, dict[str, str]] = {
         "ru": "Введите отсчёт оптического квадранта: {subject}",
         "en": "Enter the optical quadrant reading of {subject}",
     },
+    "ambient.air_temperature_c": {
+        "ru": "Температура воздуха в лаборатории, °C (термометр)",
+        "en": "Air temperature in the laboratory, °C (thermometer)",
+    },
+    "ambient.pressure_kpa": {
+        "ru": "Атмосферное давление, кПа (барометр; 760 мм рт. ст. = 101,3 кПа)",
+        "en": "Air pressure, kPa (barometer; 1013 hPa = 101.3 kPa)",
+    },
+    "ambient.humidity_pct": {
+        "ru": "Относительная влажность воздуха, % (гигрометр)",
+        "en": "Relative humidity of the air, % (hygrometer)",
+    },
+    "manual.quadrant_plane": {
+        "ru": "{reading} в плоскости {plane} прибора",
+        "en": "{reading} in the device's {plane} plane",
+    },
     "manual.spindle": {
         "ru": "Установите шпиндель делительной головки {orientation} (проверьте оптическим квадрантом)",
         "en": "Set the dividing head's spindle {orientation} (check it with the optical quadrant)",
@@ -725,11 +747,15 @@ DIGITS: dict[str, int] = {
     "arcmin": 2,
     "arcsec": 1,
     "turn": 0,
+    "°C": 1,
+    "kPa": 1,
+    "%": 0,
     "": 4,
 }
 """Decimals printed per unit, from the instruments' resolution: 0.0001° is 0.36″ (the gyrocompass reads to
 10″, the verniers to 3′), 10 µV is the voltmeters' last useful digit on the 10 V range, a scale factor
-to 10 µV per m/s², a rate-sensor scale to 0.001 (°/h)/V, a speed to 0.01 °/s, a time to the millisecond."""
+to 10 µV per m/s², a rate-sensor scale to 0.001 (°/h)/V, a speed to 0.01 °/s, a time to the millisecond; the
+room's air as its thermometer (0.1 °C), barometer (0.1 kPa) and hygrometer (1 %) show it."""
 
 
 _ALIASES = {"°": "deg", "′": "arcmin", "″": "arcsec"}

@@ -46,6 +46,11 @@ channel to a cardinal direction."""
 Spindle = Literal["vertical", "horizontal"]
 SPINDLES: tuple[Spindle, ...] = get_args(Spindle)
 
+QuadrantPlane = Literal["xz", "yz"]
+QUADRANT_PLANES: tuple[QuadrantPlane, ...] = get_args(QuadrantPlane)
+"""The device's planes a verticality is checked in, two orthogonal ones: XZ (a tilt about Y, as a
+pitch) and YZ (about X, as a roll)."""
+
 Quantity = Literal["zero", "scale"]
 QUANTITIES: tuple[Quantity, ...] = get_args(Quantity)
 """What a calibration determines of a sensor: its zero offset and its scale factor."""

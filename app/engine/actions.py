@@ -17,7 +17,7 @@ from app.steps.kind import Context, Outcome, Produced, text_of
 from app.storage.store import Established, StepRecord, StoredState
 from drivers.protocols import Conditions, DividingHead, Gyrocompass, Platform, Quadrant, Restorable, Stand, Switch
 from drivers.texts import said_in
-from drivers.vocabulary import POINTINGS, SA1_POSITIONS, SENSORS, SPINDLES, Sa1Position, Spindle
+from drivers.vocabulary import POINTINGS, QUADRANT_PLANES, SA1_POSITIONS, SENSORS, SPINDLES, Sa1Position, Spindle
 
 
 @dataclass(frozen=True)
@@ -32,12 +32,18 @@ class Action:
     value: tuple[str, ...] | str | None = None
     """The allowed words of the step's `value`, "number" for a number, None when there is none."""
     args: dict[str, str] | None = None
-    """Argument name → "number" or the allowed words joined by "|"."""
+    """Argument name → "number", "text" or the allowed words joined by "|"; a trailing "?" makes it
+    optional."""
     outputs: dict[str, str] | None = None
     main: str | None = None
     establishes: str | None = None
     """The key of the state it sets on the bench (`app.storage.store.Established`): a resumed run
     sets the last of each key again. None: it sets nothing later steps rely on (a reading)."""
+
+
+def argument_words(spec: str) -> list[str]:
+    """The words an argument of spec ``spec`` (``xz|yz?``) allows."""
+    return spec.removesuffix("?").split("|")
 
 
 def _sa1_position(driver: Switch, value: Sa1Position, args: dict[str, Any]) -> dict[str, Any]:
@@ -102,7 +108,7 @@ def _gyro_azimuth(driver: Gyrocompass, value: None, args: dict[str, Any]) -> dic
 
 
 def _quadrant_angle(driver: Quadrant, value: None, args: dict[str, Any]) -> dict[str, Any]:
-    return {"angle_deg": driver.read_angle_deg(args.get("subject"))}
+    return {"angle_deg": driver.read_angle_deg(args.get("subject"), args.get("plane"))}
 
 
 ACTIONS: dict[tuple[str, str], Action] = {
@@ -180,7 +186,7 @@ ACTIONS: dict[tuple[str, str], Action] = {
             "angle",
             "entry",
             _quadrant_angle,
-            args={"subject": "text?"},
+            args={"subject": "text?", "plane": "|".join(QUADRANT_PLANES) + "?"},
             outputs={"angle_deg": "deg"},
             main="angle_deg",
         ),

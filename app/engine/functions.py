@@ -10,7 +10,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from app.maths import attitude, calibration, earth
+from app.maths import attitude, calibration, earth, reference
 from app.maths.angles import angle_error_deg, wrap_360
 from app.maths.dus_signal import check_dus_signal
 
@@ -231,6 +231,19 @@ def _dus_target(
     }
 
 
+def _dus_head_settings(x_azimuth_deg: float, platform_deg: float, head_deg: float) -> dict[str, Any]:
+    """The dividing head's readings that put each ДУС channel's axis East–West (to the East) and then in
+    the meridian (to the North), from the device's azimuth at the sighting and the head's reading then
+    (`app.maths.reference.head_setting_deg`)."""
+    return {
+        f"dus_{channel}_{target}_deg": reference.head_setting_deg(
+            x_azimuth_deg, platform_deg, head_deg, channel, azimuth_deg
+        )
+        for channel in reference.DUS_CHANNEL_AXIS_DEG
+        for target, azimuth_deg in (("east", reference.EAST_DEG), ("north", reference.NORTH_DEG))
+    }
+
+
 FUNCTIONS: dict[str, Function] = {
     f.name: f
     for f in (
@@ -253,6 +266,17 @@ FUNCTIONS: dict[str, Function] = {
             },
             {"u_meridian_v": "V", "tolerance_v": "V", "scale_tolerance_dph_per_v": "(°/h)/V"},
             frozenset({"trim_tolerance", "zero_v"}),
+        ),
+        Function(
+            "dus_head_settings",
+            _dus_head_settings,
+            {"x_azimuth_deg": "deg", "platform_deg": "deg", "head_deg": "deg"},
+            {
+                "dus_x_east_deg": "deg",
+                "dus_x_north_deg": "deg",
+                "dus_y_east_deg": "deg",
+                "dus_y_north_deg": "deg",
+            },
         ),
         Function(
             "gravity",

@@ -13,7 +13,7 @@ from collections.abc import Iterable, Mapping
 from typing import Any
 
 from app.calibration_chain import FIELDS as CALIBRATION_FIELDS
-from app.engine.actions import ACTIONS, Action
+from app.engine.actions import ACTIONS, Action, argument_words
 from app.procedures.model import Procedure, Ref, Step, Where
 from app.procedures.nodes import Problems
 from app.station import ACCURACY_FIELDS
@@ -187,9 +187,10 @@ class Checker:
                     step.where,
                     f"{instrument}.{action.name} has no argument '{arg}'; it takes {', '.join(expected) or 'none'}",
                 )
-            elif "|" in expected[arg] and not isinstance(given, Ref) and given not in expected[arg].split("|"):
+            elif "|" in expected[arg] and not isinstance(given, Ref) and given not in argument_words(expected[arg]):
                 self.bad(
-                    step.where, f"the argument '{arg}' is one of {expected[arg].replace('|', ', ')}, not {given!r}"
+                    step.where,
+                    f"the argument '{arg}' is one of {', '.join(argument_words(expected[arg]))}, not {given!r}",
                 )
         return action
 

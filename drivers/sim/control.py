@@ -61,6 +61,12 @@ Input registers (the truth, read only):
 54,56 DUS_VOLTS_X/Y       ДУС channel outputs without noise (at the delayed platform angle), V
 58    MIRROR_AZIMUTH_DEG  azimuth of the normal of the mirror on the platform, what the
                           gyrocompass sights (`drivers.sim.model.DeviceModel.mirror_azimuth_deg`)
+60    AIR_TEMPERATURE_C   the laboratory's air temperature, °C (it shifts the ДУС zeros by the
+                          model's ``dus_zero_v_per_c`` per °C from 20 °C)
+62    PRESSURE_KPA        its air pressure, kPa
+64    HUMIDITY_PCT        its relative humidity, %
+66,68 SPINDLE_TILT_XZ/YZ  the dividing head's spindle, set vertical, off the vertical in the
+                          device's XZ and YZ planes, degrees
 100   IDENTITY            32 ASCII characters, as on the other units
 ====  ==================  =====================================================================
 """
@@ -124,6 +130,11 @@ class SimTruth:
     mount: tuple[str, str] | None
     introduced_delay_s: float
     introduced_noise_v: float
+    air_temperature_c: float
+    pressure_kpa: float
+    humidity_pct: float
+    spindle_tilt_deg: tuple[float, float]
+    """In the device's XZ and YZ planes, as the head sets the spindle vertical."""
     knobs: Mapping[str, float]
     mirror_azimuth_deg: float
     head_angle_deg: float
@@ -264,7 +275,7 @@ class SimControl:
         t = self._link.read_input_registers(0, T_INPUT_COUNT)
         h = self._link.read_holding_registers(0, C_HOLDING_COUNT)
         f = _floats(t, 0, T_KNOB_TARGETS // 2)
-        tail = _floats(t, T_SEED + 2, 6)
+        tail = _floats(t, T_SEED + 2, 11)
         names = list(KNOBS)
         targets = dict(zip(names, _floats(t, T_KNOB_TARGETS, len(names)), strict=True))
         knobs = dict(zip(names, _floats(h, C_KNOBS, len(names)), strict=True))
@@ -297,6 +308,10 @@ class SimControl:
             mount=mount,
             introduced_delay_s=delay,
             introduced_noise_v=noise,
+            air_temperature_c=tail[6],
+            pressure_kpa=tail[7],
+            humidity_pct=tail[8],
+            spindle_tilt_deg=(tail[9], tail[10]),
             knobs=knobs,
             mirror_azimuth_deg=tail[5],
             head_angle_deg=_floats(h, C_HEAD_ANGLE, 1)[0],
@@ -400,7 +415,9 @@ class SimDividingHead(ManualDividingHead):
     """The dividing head on the simulator: the manual head's conversation, then the mounting applied.
 
     `mount` asks the operator as the manual head does, then sends the mount command. Setting the
-    spindle vertical levels the device (Z down, its azimuth kept); the horizontal spindle leaves the
+    spindle vertical levels the device (Z down, its azimuth kept) but for the spindle's own residual
+    tilt (the model's ``spindle_tilt_xz_deg``/``spindle_tilt_yz_deg``, which the quadrant then shows);
+    the horizontal spindle leaves the
     attitude to the mounts that follow; `set_angle` asks as the manual head does, then turns the
     simulated head to the angle the operator reported, which turns the device about the spindle
     (`drivers.sim.model.DeviceModel.set_head_angle_deg`). The head's own reading error is not
@@ -433,7 +450,8 @@ class SimDividingHead(ManualDividingHead):
     def set_spindle(self, orientation: Literal["vertical", "horizontal"]) -> None:
         super().set_spindle(orientation)
         if orientation == "vertical":
-            self.control.set_attitude(self.control.truth().x_azimuth_deg, 0.0, 0.0)
+            truth = self.control.truth()
+            self.control.set_attitude(truth.x_azimuth_deg, *truth.spindle_tilt_deg)
 
     def mount(
         self,

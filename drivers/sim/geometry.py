@@ -100,6 +100,17 @@ def mirror_normal_azimuth_deg(
     return math.degrees(math.atan2(float(normal[1]), float(normal[0]))) % 360.0
 
 
+def plane_tilts_deg(attitude_deg: tuple[float, float, float]) -> tuple[float, float]:
+    """The Z axis' deviation from the downward vertical in the device's XZ and YZ planes (degrees), as a
+    quadrant laid on the device's faces reads it: the vertical's direction in the body, ``u = Cᵀ·(0, 0, 1)``,
+    seen in each plane, ``atan2(−u_X, u_Z)`` (Θ for a level Φ) and ``atan2(u_Y, u_Z)`` (Φ)."""
+    u = euler_matrix(*attitude_deg).T @ np.array([0.0, 0.0, 1.0])
+    return (
+        math.degrees(math.atan2(-float(u[0]), float(u[2]))),
+        math.degrees(math.atan2(float(u[1]), float(u[2]))),
+    )
+
+
 def euler_from_matrix(c: np.ndarray) -> tuple[float, float, float]:
     """Ψ in [0, 360), Θ, Φ (degrees) of a body → level matrix; at Θ = ±90° Φ is taken as 0."""
     theta = math.degrees(math.asin(max(-1.0, min(1.0, -float(c[2, 0])))))

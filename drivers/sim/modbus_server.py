@@ -369,7 +369,10 @@ T_KNOB_TARGETS = 30
 T_SEED = T_KNOB_TARGETS + 2 * len(KNOBS)
 T_TIME, T_ACCEL_VOLTS_X, T_ACCEL_VOLTS_Y, T_DUS_VOLTS_X, T_DUS_VOLTS_Y = range(T_SEED + 2, T_SEED + 12, 2)
 T_MIRROR_AZIMUTH = T_DUS_VOLTS_Y + 2
-T_INPUT_COUNT = T_MIRROR_AZIMUTH + 2
+T_AIR_TEMPERATURE, T_PRESSURE, T_HUMIDITY, T_SPINDLE_TILT_XZ, T_SPINDLE_TILT_YZ = range(
+    T_MIRROR_AZIMUTH + 2, T_MIRROR_AZIMUTH + 12, 2
+)
+T_INPUT_COUNT = T_SPINDLE_TILT_YZ + 2
 
 
 class _ControlUnit:
@@ -435,6 +438,7 @@ class _ControlUnit:
             ]
             seed = m.seed & 0xFFFFFFFF
             tail = [m.t_s, u_ax, u_ay, m.dus_volts_clean("x"), m.dus_volts_clean("y"), m.mirror_azimuth_deg()]
+            tail += [m.air_temperature_c, m.pressure_kpa, m.humidity_pct, m.spindle_tilt_xz_deg, m.spindle_tilt_yz_deg]
         image = [r for v in values for r in float_registers(float(v))]
         image += [seed >> 16, seed & 0xFFFF]
         image += [r for v in tail for r in float_registers(float(v))]

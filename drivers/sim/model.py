@@ -76,6 +76,10 @@ _P = ParamSpec("_P")
 _R = TypeVar("_R")
 
 
+DUS_ZERO_REFERENCE_C = 20.0
+"""The air temperature at which ``dus_zero_v_per_c`` shifts the ДУС zeros by nothing."""
+
+
 def seed_gravity_ms2(latitude_deg: float) -> float:
     """Gravity by the seed formula ``g = 9.780318 + 0.0517·sin²φ0`` (height ignored)."""
     return 9.780318 + 0.0517 * math.sin(math.radians(latitude_deg)) ** 2
@@ -112,6 +116,13 @@ class DeviceModel:
     from the head's last angle to the new one (the head's reading starts at 0 wherever the mount
     left the device). The rotation-axis tilt and the mirror are parts of the device, so they turn
     with it.
+
+    The laboratory's air (``air_temperature_c``, ``pressure_kpa``, ``humidity_pct``: what the operator
+    reads on the room's thermometer, barometer and hygrometer) and what it does: ``dus_zero_v_per_c``
+    shifts both ДУС zeros by that many volts per °C away from `DUS_ZERO_REFERENCE_C` (0: the zero does not
+    drift; a study sets it to show what a warmer room does to a calibration). The dividing head's
+    spindle, set vertical, is off the vertical by ``spindle_tilt_xz_deg`` in the device's XZ plane (a
+    tilt about Y, as a pitch Θ) and ``spindle_tilt_yz_deg`` in its YZ plane (about X, as a roll Φ).
     """
 
     latitude_deg: float = 55.75
@@ -131,6 +142,12 @@ class DeviceModel:
     rev_speed_ratio: float = 1.0
     dus_drift_v_per_s: float = 0.0
     mirror_offset_deg: float = 90.0
+    air_temperature_c: float = 20.0
+    pressure_kpa: float = 101.3
+    humidity_pct: float = 50.0
+    dus_zero_v_per_c: float = 0.0
+    spindle_tilt_xz_deg: float = 0.0
+    spindle_tilt_yz_deg: float = 0.0
     sample_period_s: float = 0.01
     max_step_deg: float = 0.05
     noise_period_s: float = 0.01
@@ -338,13 +355,25 @@ class DeviceModel:
 
     @_locked
     def knob_target(self, name: str) -> float:
-        """Truth: the position that trims the channel to nominal (zero 0 V, or the nominal scale)."""
+        """Truth: the position that trims the channel to nominal (zero 0 V at the room's temperature, or
+        the nominal scale)."""
         Trims.check(name)
-        channel = getattr(self, KNOBS[name][0])
-        return Trims.target(name, channel, self.knob_zero_v_per_unit, self.knob_scale_per_unit)
+        channel_name, kind = KNOBS[name]
+        target = Trims.target(name, getattr(self, channel_name), self.knob_zero_v_per_unit, self.knob_scale_per_unit)
+        if kind == "zero" and channel_name.startswith("dus"):
+            target -= self._temperature_shift_v() / self.knob_zero_v_per_unit
+        return target
 
     def _zero_v(self, channel_name: str) -> float:
         return self.trims.zero_v(channel_name, getattr(self, channel_name), self.knob_zero_v_per_unit)
+
+    def _temperature_shift_v(self) -> float:
+        """What the room's temperature adds to each ДУС zero."""
+        return self.dus_zero_v_per_c * (self.air_temperature_c - DUS_ZERO_REFERENCE_C)
+
+    def _dus_zero_v(self, channel_name: str) -> float:
+        """A ДУС channel's zero, trimmed, at the room's temperature."""
+        return self._zero_v(channel_name) + self._temperature_shift_v()
 
     def _scale(self, channel_name: str) -> float:
         return self.trims.scale(channel_name, getattr(self, channel_name), self.knob_scale_per_unit)
@@ -441,7 +470,7 @@ class DeviceModel:
         proj = w[0] * mean_cos + w[1] * mean_sin if channel == "y" else w[0] * mean_sin - w[1] * mean_cos
         name = "dus_y" if channel == "y" else "dus_x"
         middle_s = (t_from_s + t_to_s) / 2.0
-        return float(self._scale(name) * proj + self._zero_v(name) + self.dus_drift_v_per_s * middle_s)
+        return float(self._scale(name) * proj + self._dus_zero_v(name) + self.dus_drift_v_per_s * middle_s)
 
     def _dus_clean_v(self, channel: Literal["x", "y"], eps_deg: np.ndarray, t_s: np.ndarray) -> np.ndarray:
         w = self._platform_rate_vector()
@@ -451,7 +480,7 @@ class DeviceModel:
         else:
             proj = w[0] * np.sin(e) - w[1] * np.cos(e)
         name = "dus_y" if channel == "y" else "dus_x"
-        volts: np.ndarray = self._scale(name) * proj + self._zero_v(name) + self.dus_drift_v_per_s * t_s
+        volts: np.ndarray = self._scale(name) * proj + self._dus_zero_v(name) + self.dus_drift_v_per_s * t_s
         return volts
 
     # --------------------------------------------------------------- platform

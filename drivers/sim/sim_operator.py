@@ -14,6 +14,12 @@ than the simulator's. It answers by the question's ``key``:
 ``quadrant.angle``                    the Z axis' deviation from the vertical (or, with Z near
                                       horizontal, from the horizontal): 0 for a level mount, plus
                                       a normal error of σ = ``quadrant_accuracy_arcsec``
+``quadrant.angle.xz`` / ``.yz``       the Z axis' deviation from the vertical in the device's XZ or
+                                      YZ plane (`drivers.sim.geometry.plane_tilts_deg`), plus the
+                                      same error
+``ambient.air_temperature_c``         the simulated room's air temperature, pressure and humidity
+(``.pressure_kpa``, ``.humidity_pct``) as its thermometer, barometer and hygrometer show them: to
+                                      0.1 °C, 0.1 kPa and 1 %
 ``stand.psi`` / ``.theta`` / ``.phi``  the true stand angle read on its vernier: rounded to the
 (also ``stand.read.*``)               vernier's resolution (3′ Ψ, 6′ Θ Φ)
 ``trim.<resistor>``                   turns = (knob target − knob) × a human factor uniform in
@@ -42,10 +48,14 @@ import numpy as np
 
 from drivers.operator import Lang, TranscriptEntry
 from drivers.sim.control import DEFAULT_UNIT, SimControl, seeded_rng
+from drivers.sim.geometry import plane_tilts_deg
 from drivers.sim.sensors import KNOBS
 
 _T = TypeVar("_T")
 _STAND_RESOLUTION_ARCMIN = {"psi": 3.0, "theta": 6.0, "phi": 6.0}
+_AMBIENT_DIGITS = {"air_temperature_c": 1, "pressure_kpa": 1, "humidity_pct": 0}
+_QUADRANT_PLANES = {"quadrant.angle.xz": 0, "quadrant.angle.yz": 1}
+"""The quadrant's key in a plane → which of `plane_tilts_deg` it reads."""
 _CHOICES = {"engine.on_error": "abort", "engine.paused": "retry", "engine.on_fail": "next"}
 # the simulator's own words for a certificate's distribution (drivers.manual has the executive's)
 _ACCURACY_DISTRIBUTIONS = ("normal", "rectangular")
@@ -137,6 +147,9 @@ class SimulatedOperator:
         elif key in ("dus_conditions.delay_s", "dus_conditions.noise_v"):
             delay, noise = self.control.conditions()
             value = delay if key.endswith("delay_s") else noise
+        elif key is not None and key.startswith("ambient.") and key.removeprefix("ambient.") in _AMBIENT_DIGITS:
+            quantity = key.removeprefix("ambient.")
+            value = round(float(getattr(self.control.truth(), quantity)), _AMBIENT_DIGITS[quantity])
         else:
             value = _default_number(low, high)
         return self._answer("number", prompt, _clamp(value, low, high), key)
@@ -150,6 +163,9 @@ class SimulatedOperator:
             tilt = self.control.truth().z_tilt_deg
             deviation = tilt if tilt <= 45.0 else abs(90.0 - tilt) if tilt <= 135.0 else 180.0 - tilt
             value = deviation + self._normal(self.quadrant_accuracy_arcsec / 3600.0)
+        elif (key or "") in _QUADRANT_PLANES:
+            tilts = plane_tilts_deg(self.control.truth().attitude_deg)
+            value = tilts[_QUADRANT_PLANES[key or ""]] + self._normal(self.quadrant_accuracy_arcsec / 3600.0)
         elif key is not None and key.removeprefix("stand.").removeprefix("read.") in _STAND_RESOLUTION_ARCMIN:
             value = self._vernier(key.removeprefix("stand.").removeprefix("read."))
         else:

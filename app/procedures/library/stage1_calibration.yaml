@@ -1,20 +1,28 @@
 schema: npo-procedure/1
 id: stage1_calibration
-version: "1.1"
+version: "1.2"
 title:
   ru: "Этап 1. Калибровка акселерометров и ДУС"
   en: "Stage 1. Calibration of the accelerometers and the rate sensor (ДУС)"
 description:
   ru: >-
-    Прибор на оптической делительной головке, ось OZ вдоль шпинделя. Каждая ось акселерометра
+    Прибор на оптической делительной головке, ось OZ вдоль шпинделя. В начале — температура (давление,
+    влажность) воздуха; вертикальность шпинделя проверяется квадрантом в двух ортогональных плоскостях;
+    гирокомпас по зеркалу платформы даёт начальный азимут осей ДУС. Каждая ось акселерометра
     выставляется горизонтально (подстройка нуля в ПТНА), затем вертикально вверх и вниз (подстройка
     масштаба в ПТНА). Каждый канал ДУС выставляется горизонтально по линии Восток–Запад (компенсация
-    нуля в УПДУС), затем поворотом на 90° по азимуту в плоскость меридиана (подстройка масштаба в ПТНД).
+    нуля в УПДУС), затем поворотом на 90° по азимуту в плоскость меридиана (подстройка масштаба в ПТНД):
+    шпиндель снова вертикален и проверен, отсчёты делительной головки для линии Восток–Запад и для
+    меридиана вычислены по начальному азимуту.
   en: >-
-    The device on the optical dividing head, OZ along the spindle. Each accelerometer axis is brought
+    The device on the optical dividing head, OZ along the spindle. First the air temperature (pressure,
+    humidity); the spindle's verticality is checked with the quadrant in two orthogonal planes; the
+    gyrocompass, sighting the platform's mirror, gives the initial azimuth of the ДУС axes. Each accelerometer axis is brought
     horizontal (its zero trimmed with the resistor ПТНА), then vertical up and down (its scale trimmed
     with ПТНА). Each rate sensor (ДУС) channel's axis is brought horizontal and East–West (its zero
-    compensated with УПДУС), then turned 90° in azimuth into the meridian (its scale trimmed with ПТНД).
+    compensated with УПДУС), then turned 90° in azimuth into the meridian (its scale trimmed with ПТНД):
+    the spindle vertical again and checked, the dividing head's settings East–West and in the meridian
+    computed from the initial azimuth.
 instruments: [voltmeter_x, voltmeter_y, sa1, platform, dividing_head, quadrant, gyrocompass, trims]
 parameters:
   samples: {value: 10, title: {ru: "Отсчётов вольтметра", en: "Voltmeter readings"}}
@@ -28,6 +36,8 @@ parameters:
   scale_trim_tolerance: {value: 0.001, title: {ru: "Относительный допуск подстройки масштаба", en: "Relative scale trim tolerance"}}
   verticality_deg: {value: 0.05, unit: deg, title: {ru: "Допуск вертикальности шпинделя", en: "Spindle verticality tolerance"}}
 steps:
+  - id: ambient
+    kind: ambient
   - id: mount
     kind: instruction
     text:
@@ -38,16 +48,32 @@ steps:
     instrument: dividing_head
     action: spindle
     value: vertical
-  - id: verticality
+  - id: verticality_xz
     kind: entry
     instrument: quadrant
     action: angle
-    args: {subject: spindle}
-    name: verticality
-  - id: check_verticality
+    args: {subject: spindle, plane: xz}
+    name: verticality_xz
+  - id: check_verticality_xz
     kind: check
-    title: {ru: "Вертикальность шпинделя", en: "Verticality of the spindle"}
-    value: $verticality
+    title: {ru: "Вертикальность шпинделя, плоскость XZ", en: "Verticality of the spindle, XZ plane"}
+    value: $verticality_xz
+    nominal: 0
+    tolerance: $verticality_deg
+    source: provisional
+    standard_uncertainty: $accuracy.quadrant_u_deg
+    unit: deg
+    on_fail: abort
+  - id: verticality_yz
+    kind: entry
+    instrument: quadrant
+    action: angle
+    args: {subject: spindle, plane: yz}
+    name: verticality_yz
+  - id: check_verticality_yz
+    kind: check
+    title: {ru: "Вертикальность шпинделя, плоскость YZ", en: "Verticality of the spindle, YZ plane"}
+    value: $verticality_yz
     nominal: 0
     tolerance: $verticality_deg
     source: provisional
@@ -59,12 +85,24 @@ steps:
     instrument: platform
     action: stop
     name: sighting_platform
+  # the head's reading at the sighting ties the gyrocompass's azimuth to the head's scale
+  - id: sighting_head
+    kind: set
+    instrument: dividing_head
+    action: angle
+    value: 0
+    name: sighting_head
   - id: initial_azimuth
     kind: entry
     instrument: gyrocompass
     action: azimuth
     args: {platform_deg: $sighting_platform}
     name: initial_azimuth
+  - id: head_settings
+    kind: compute
+    function: dus_head_settings
+    inputs: {x_azimuth_deg: $initial_azimuth, platform_deg: $sighting_platform, head_deg: $sighting_head}
+    name: head_settings
   - id: spindle_horizontal
     kind: set
     instrument: dividing_head
@@ -294,6 +332,43 @@ steps:
     standard_uncertainty: $axy_after.scale_u_v_per_ms2
     unit: V/(m/s²)
     name: axy_scale
+  - id: spindle_vertical_again
+    kind: set
+    instrument: dividing_head
+    action: spindle
+    value: vertical
+  - id: verticality_again_xz
+    kind: entry
+    instrument: quadrant
+    action: angle
+    args: {subject: spindle, plane: xz}
+    name: verticality_again_xz
+  - id: check_verticality_again_xz
+    kind: check
+    title: {ru: "Вертикальность шпинделя перед калибровкой ДУС, плоскость XZ", en: "Verticality of the spindle before the ДУС calibration, XZ plane"}
+    value: $verticality_again_xz
+    nominal: 0
+    tolerance: $verticality_deg
+    source: provisional
+    standard_uncertainty: $accuracy.quadrant_u_deg
+    unit: deg
+    on_fail: abort
+  - id: verticality_again_yz
+    kind: entry
+    instrument: quadrant
+    action: angle
+    args: {subject: spindle, plane: yz}
+    name: verticality_again_yz
+  - id: check_verticality_again_yz
+    kind: check
+    title: {ru: "Вертикальность шпинделя перед калибровкой ДУС, плоскость YZ", en: "Verticality of the spindle before the ДУС calibration, YZ plane"}
+    value: $verticality_again_yz
+    nominal: 0
+    tolerance: $verticality_deg
+    source: provisional
+    standard_uncertainty: $accuracy.quadrant_u_deg
+    unit: deg
+    on_fail: abort
   - id: sa1_omega
     kind: set
     instrument: sa1
@@ -302,8 +377,11 @@ steps:
   - id: dusx_east
     kind: set
     instrument: dividing_head
-    action: mount
-    args: {axis: dus_x, pointing: east}
+    action: angle
+    value: $head_settings.dus_x_east_deg
+    text:
+      ru: "Ось канала X ДУС — по линии Восток–Запад: отсчёт делительной головки вычислен по начальному азимуту гирокомпаса."
+      en: "The axis of the ДУС channel X East–West: the dividing head's setting is computed from the gyrocompass's initial azimuth."
   - id: dusx_zero_before
     kind: measure
     instrument: voltmeter_x
@@ -333,8 +411,11 @@ steps:
   - id: dusx_north
     kind: set
     instrument: dividing_head
-    action: mount
-    args: {axis: dus_x, pointing: north}
+    action: angle
+    value: $head_settings.dus_x_north_deg
+    text:
+      ru: "Поворот на 90° по азимуту: ось канала X ДУС — в плоскости меридиана (на север)."
+      en: "A 90° turn in azimuth: the axis of the ДУС channel X in the meridian (to the North)."
   - id: dusx_meridian_before
     kind: measure
     instrument: voltmeter_x
@@ -392,8 +473,11 @@ steps:
   - id: dusy_east
     kind: set
     instrument: dividing_head
-    action: mount
-    args: {axis: dus_y, pointing: east}
+    action: angle
+    value: $head_settings.dus_y_east_deg
+    text:
+      ru: "Ось канала Y ДУС — по линии Восток–Запад: отсчёт делительной головки вычислен по начальному азимуту гирокомпаса."
+      en: "The axis of the ДУС channel Y East–West: the dividing head's setting is computed from the gyrocompass's initial azimuth."
   - id: dusy_zero_before
     kind: measure
     instrument: voltmeter_y
@@ -423,8 +507,11 @@ steps:
   - id: dusy_north
     kind: set
     instrument: dividing_head
-    action: mount
-    args: {axis: dus_y, pointing: north}
+    action: angle
+    value: $head_settings.dus_y_north_deg
+    text:
+      ru: "Поворот на 90° по азимуту: ось канала Y ДУС — в плоскости меридиана (на север)."
+      en: "A 90° turn in azimuth: the axis of the ДУС channel Y in the meridian (to the North)."
   - id: dusy_meridian_before
     kind: measure
     instrument: voltmeter_y

@@ -48,6 +48,8 @@ parameters:
   azimuth_tolerance_deg: {value: 0.5, unit: deg, title: {ru: "Допуск азимута", en: "Azimuth tolerance"}}
   verticality_deg: {value: 0.05, unit: deg, title: {ru: "Допуск вертикальности", en: "Verticality tolerance"}}
 steps:
+  - id: ambient
+    kind: ambient
   - id: mount
     kind: instruction
     text:

@@ -70,6 +70,8 @@ parameters:
   psi_tolerance_deg: {value: 0.5, unit: deg, title: {ru: "Допуск по Ψ", en: "Ψ tolerance"}}
   tilt_tolerance_deg: {value: 0.2, unit: deg, title: {ru: "Допуск по Θ, Φ", en: "Θ, Φ tolerance"}}
 steps:
+  - id: ambient
+    kind: ambient
   - id: mount
     kind: instruction
     text:

@@ -28,9 +28,14 @@ from app.reports.sections.section import Reads, Section
 from app.storage.connection import Row
 from app.storage.history import CalibrationEntry, calibration_history
 from app.storage.store import Store
-from drivers.vocabulary import QUANTITIES, SENSORS
+from drivers.vocabulary import QUADRANT_PLANES, QUANTITIES, SENSORS
 
-VERTICALITY = Reads("verticality", "entry", "verticality")
+VERTICALITY = {
+    (check, plane): Reads(f"{check}_{plane}", "entry", f"{check}_{plane}")
+    for check in ("verticality", "verticality_again")
+    for plane in QUADRANT_PLANES
+}
+"""The spindle's verticality in each plane, checked at the start and again before the ДУС part."""
 
 
 def trim_of(calibration_step: str, quantity: str) -> Reads:
@@ -71,7 +76,8 @@ class CalibrationRow:
 class Stage1:
     run: StageRun
     rows: list[CalibrationRow]
-    verticality_deg: float | None
+    verticality_deg: dict[str, tuple[float | None, float | None]]
+    """Plane → the quadrant's reading at the start and before the ДУС part."""
     trend: list[CalibrationEntry]
     """This device's calibrations up to this run, for the trend plot."""
     verdict: str
@@ -104,6 +110,11 @@ def _value(
         return record["value"], None, None, None
     k, dof = coverage[(run.run_id, record["sensor"], record["quantity"], record["phase"])]
     return record["value"], k * record["uncertainty"], k, None if math.isinf(dof) else dof
+
+
+def _verticality(run: StageRun, check: str, plane: str) -> float | None:
+    reads = VERTICALITY[check, plane]
+    return run.value(reads.at(), reads.value())
 
 
 def stage1(store: Store, run: StageRun) -> Stage1:
@@ -142,7 +153,11 @@ def stage1(store: Store, run: StageRun) -> Stage1:
         )
     checked = [row["verdict"] for named in run.measured.values() for row in named.values() if row["verdict"]]
     verdict = combined(checked, bool(rows) and run.info["status"] == "passed")
-    return Stage1(run, rows, run.value(VERTICALITY.at(), VERTICALITY.value()), history, verdict, coverage)
+    verticality = {
+        plane: (_verticality(run, "verticality", plane), _verticality(run, "verticality_again", plane))
+        for plane in QUADRANT_PLANES
+    }
+    return Stage1(run, rows, verticality, history, verdict, coverage)
 
 
 class Stage1Section(Section):
@@ -152,7 +167,7 @@ class Stage1Section(Section):
 
     def reads(self, procedure: Procedure) -> list[Reads]:
         calibrations = [step.id for step in procedure.walk() if step.kind == "compute" and "calibration" in step.spec]
-        return [VERTICALITY, *dict.fromkeys(trim_of(step, q) for step in calibrations for q in QUANTITIES)]
+        return [*VERTICALITY.values(), *dict.fromkeys(trim_of(step, q) for step in calibrations for q in QUANTITIES)]
 
     def build(self, store: Store, run: StageRun) -> Stage1:
         return stage1(store, run)
