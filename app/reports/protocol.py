@@ -13,6 +13,7 @@ from app.reports.registry import ProtocolRecord
 from app.reports.runs import StageRun, load_stage_run
 from app.reports.sections.registry import section_for
 from app.reports.sections.section import BudgetListing, Section
+from app.steps.ambient import AMBIENT
 from app.storage.store import Store
 
 
@@ -35,6 +36,26 @@ class Instrument:
     overdue: bool
     """Past its calibration due date on the day a run that used it started."""
     run_ids: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class Ambient:
+    """The laboratory's air as the operator entered it at the start of a run (`app.steps.ambient`);
+    None where the run's procedure did not ask it (a run older than the step)."""
+
+    run_id: int
+    air_temperature_c: float | None
+    pressure_kpa: float | None
+    humidity_pct: float | None
+
+
+def _ambient(run: StageRun) -> Ambient:
+    step = next((s for s in run.procedure.steps if s.kind == "ambient"), None) if run.procedure else None
+    values = {
+        quantity: run.value(step.id, f"{step.spec['name']}.{quantity}") if step is not None else None
+        for quantity in AMBIENT
+    }
+    return Ambient(run.run_id, values["air_temperature_c"], values["pressure_kpa"], values["humidity_pct"])
 
 
 @dataclass(frozen=True)
@@ -74,6 +95,7 @@ class Protocol:
     parts: list[Part]
     deviations: Deviations
     decisions: Decisions
+    ambient: list[Ambient]
 
 
 def _instruments(runs: Sequence[StageRun]) -> list[Instrument]:
@@ -115,4 +137,5 @@ def build(store: Store, record: ProtocolRecord) -> Protocol:
         parts=[_part(store, run) for run in runs],
         deviations=deviations(runs),
         decisions=decisions(runs),
+        ambient=[_ambient(run) for run in runs],
     )
