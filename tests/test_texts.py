@@ -32,7 +32,7 @@ from drivers.manual import (
     ManualTrims,
 )
 from drivers.operator import Question, ScriptedOperator, TerminalOperator
-from drivers.vocabulary import INSTRUMENTS, POINTINGS, QUANTITIES, RESISTORS, SENSORS, SPINDLES
+from drivers.vocabulary import INSTRUMENTS, POINTINGS, QUADRANT_PLANES, QUANTITIES, RESISTORS, SENSORS, SPINDLES
 
 
 def filled(template: str) -> str:
@@ -72,6 +72,8 @@ def prompts(lang: str) -> list[str]:
     ManualConditions("dus_conditions", declined, lang=lang).apply(delay_s=0.1, noise_v=0.01)
     for subject in (None, "spindle", "OZ"):
         ManualQuadrant("quadrant", said, lang=lang).read_angle_deg(subject)
+    for plane in QUADRANT_PLANES:
+        ManualQuadrant("quadrant", said, lang=lang).read_angle_deg("spindle", plane)
     head = ManualDividingHead("dividing_head", said, lang=lang)
     for spindle in SPINDLES:
         head.set_spindle(spindle)

@@ -354,7 +354,7 @@ _LABELS: dict[str, dict[str, str]] = {
         "air_pressure": "Air pressure",
         "air_humidity": "Relative humidity",
         "spindle_verticality": "Deviation of the spindle from the vertical by the quadrant, in the device's planes",
-        "verticality_when": "at the start / before the ДУС calibration",
+        "verticality_when": "at the start / before the rate sensor (ДУС) calibration",
         "error": "Error",
         "error_short": "Δ",
         "expanded_u": "U (k = t<sub>p</sub>(ν<sub>eff</sub>), p = 95.45 %)",

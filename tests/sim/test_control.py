@@ -19,7 +19,7 @@ from drivers.sim.control import (
     SimStand,
     SimTrims,
 )
-from drivers.sim.geometry import euler_matrix
+from drivers.sim.geometry import euler_matrix, plane_tilts_deg
 from drivers.sim.modbus_server import SimModbusServer
 from drivers.sim.model import OMEGA_E_DPH, DeviceModel
 from drivers.sim.sensors import KNOBS, AccelChannel, RateChannel
@@ -339,6 +339,24 @@ def test_the_dividing_head_turns_the_device_with_its_tilted_axis_and_mirror(
     assert model.head_angle_deg() == pytest.approx(270.0)
     assert model.x_axis_azimuth_deg() == pytest.approx(280.0, abs=F32)
     head.close()
+
+
+def test_a_tilted_spindle_stays_tilted_as_the_head_turns(server: SimModbusServer, model: DeviceModel) -> None:
+    """The spindle's own tilt shows in the quadrant's planes once it is set vertical; turning the head
+    turns the device about the tilted spindle, which stays where it is (its tilt from the vertical
+    unchanged, the device's azimuth moved by the turn)."""
+    model.spindle_tilt_xz_deg, model.spindle_tilt_yz_deg = 0.03, -0.2
+    head = SimDividingHead("dividing_head", ScriptedOperator(yes), port=server.port)
+    model.set_attitude_euler(80.0, 12.0, -4.0)
+    head.set_spindle("vertical")
+    assert plane_tilts_deg(model.attitude_euler_deg()) == pytest.approx((0.03, -0.2), abs=1e-4)
+    tilt = model.z_tilt_deg()
+    head.set_angle(90.0)
+    assert model.z_tilt_deg() == pytest.approx(tilt, abs=1e-4)
+    assert model.attitude_euler_deg()[0] == pytest.approx(170.0, abs=0.01)
+    # a quarter turn of the device about the spindle turns the fixed vertical, seen in the device, a
+    # quarter turn back: (u_X, u_Y) → (u_Y, −u_X), so the YZ tilt of −0.2° is now +0.2° in XZ
+    assert plane_tilts_deg(model.attitude_euler_deg()) == pytest.approx((0.2, 0.03), abs=1e-3)
 
 
 def test_dividing_head_mount_not_confirmed_leaves_the_device(server: SimModbusServer, model: DeviceModel) -> None:

@@ -17,12 +17,12 @@ description:
   en: >-
     The device on the optical dividing head, OZ along the spindle. First the air temperature (pressure,
     humidity); the spindle's verticality is checked with the quadrant in two orthogonal planes; the
-    gyrocompass, sighting the platform's mirror, gives the initial azimuth of the ДУС axes. Each accelerometer axis is brought
-    horizontal (its zero trimmed with the resistor ПТНА), then vertical up and down (its scale trimmed
-    with ПТНА). Each rate sensor (ДУС) channel's axis is brought horizontal and East–West (its zero
-    compensated with УПДУС), then turned 90° in azimuth into the meridian (its scale trimmed with ПТНД):
-    the spindle vertical again and checked, the dividing head's settings East–West and in the meridian
-    computed from the initial azimuth.
+    gyrocompass, sighting the platform's mirror, gives the initial azimuth of the rate sensor (ДУС)
+    axes. Each accelerometer axis is brought horizontal (its zero trimmed with the resistor ПТНА), then
+    vertical up and down (its scale trimmed with ПТНА). With the spindle vertical again and checked,
+    each rate sensor (ДУС) channel's axis is brought East–West (its zero compensated with УПДУС), then
+    turned 90° in azimuth into the meridian (its scale trimmed with ПТНД), the dividing head's settings
+    for both computed from the initial azimuth.
 instruments: [voltmeter_x, voltmeter_y, sa1, platform, dividing_head, quadrant, gyrocompass, trims]
 parameters:
   samples: {value: 10, title: {ru: "Отсчётов вольтметра", en: "Voltmeter readings"}}
@@ -345,7 +345,7 @@ steps:
     name: verticality_again_xz
   - id: check_verticality_again_xz
     kind: check
-    title: {ru: "Вертикальность шпинделя перед калибровкой ДУС, плоскость XZ", en: "Verticality of the spindle before the ДУС calibration, XZ plane"}
+    title: {ru: "Вертикальность шпинделя перед калибровкой ДУС, плоскость XZ", en: "Verticality of the spindle before the rate sensor (ДУС) calibration, XZ plane"}
     value: $verticality_again_xz
     nominal: 0
     tolerance: $verticality_deg
@@ -361,7 +361,7 @@ steps:
     name: verticality_again_yz
   - id: check_verticality_again_yz
     kind: check
-    title: {ru: "Вертикальность шпинделя перед калибровкой ДУС, плоскость YZ", en: "Verticality of the spindle before the ДУС calibration, YZ plane"}
+    title: {ru: "Вертикальность шпинделя перед калибровкой ДУС, плоскость YZ", en: "Verticality of the spindle before the rate sensor (ДУС) calibration, YZ plane"}
     value: $verticality_again_yz
     nominal: 0
     tolerance: $verticality_deg
@@ -381,7 +381,7 @@ steps:
     value: $head_settings.dus_x_east_deg
     text:
       ru: "Ось канала X ДУС — по линии Восток–Запад: отсчёт делительной головки вычислен по начальному азимуту гирокомпаса."
-      en: "The axis of the ДУС channel X East–West: the dividing head's setting is computed from the gyrocompass's initial azimuth."
+      en: "The axis of the rate sensor (ДУС) channel X East–West: the dividing head's setting is computed from the gyrocompass's initial azimuth."
   - id: dusx_zero_before
     kind: measure
     instrument: voltmeter_x
@@ -415,7 +415,7 @@ steps:
     value: $head_settings.dus_x_north_deg
     text:
       ru: "Поворот на 90° по азимуту: ось канала X ДУС — в плоскости меридиана (на север)."
-      en: "A 90° turn in azimuth: the axis of the ДУС channel X in the meridian (to the North)."
+      en: "A 90° turn in azimuth: the axis of the rate sensor (ДУС) channel X in the meridian (to the North)."
   - id: dusx_meridian_before
     kind: measure
     instrument: voltmeter_x
@@ -477,7 +477,7 @@ steps:
     value: $head_settings.dus_y_east_deg
     text:
       ru: "Ось канала Y ДУС — по линии Восток–Запад: отсчёт делительной головки вычислен по начальному азимуту гирокомпаса."
-      en: "The axis of the ДУС channel Y East–West: the dividing head's setting is computed from the gyrocompass's initial azimuth."
+      en: "The axis of the rate sensor (ДУС) channel Y East–West: the dividing head's setting is computed from the gyrocompass's initial azimuth."
   - id: dusy_zero_before
     kind: measure
     instrument: voltmeter_y
@@ -511,7 +511,7 @@ steps:
     value: $head_settings.dus_y_north_deg
     text:
       ru: "Поворот на 90° по азимуту: ось канала Y ДУС — в плоскости меридиана (на север)."
-      en: "A 90° turn in azimuth: the axis of the ДУС channel Y in the meridian (to the North)."
+      en: "A 90° turn in azimuth: the axis of the rate sensor (ДУС) channel Y in the meridian (to the North)."
   - id: dusy_meridian_before
     kind: measure
     instrument: voltmeter_y
