@@ -11,7 +11,7 @@ import subprocess
 import pytest
 from pypdf import PdfReader
 from reports.conftest import ISSUED, Rendered
-from support.sim_campaign import copy_db
+from support.sim_campaign import ROOM_C, ROOM_HUMIDITY_PCT, ROOM_PRESSURE_KPA, copy_db
 
 from app.cli.main import main
 from app.reports import write_protocols
@@ -46,6 +46,22 @@ def test_cyrillic_intact_and_selectable(pages: dict[str, list[str]]) -> None:
 def pdftotext(path) -> str:
     done = subprocess.run(["pdftotext", "-layout", str(path), "-"], capture_output=True, text=True, check=True)
     return " ".join(done.stdout.split())
+
+
+def test_the_test_conditions_are_each_runs_room_in_either_language(rendered: Rendered) -> None:
+    """The air the simulated operator entered at each stage's start, as the simulated room had it, in
+    the conditions table of both PDFs: a row per stage run, in the language's decimals."""
+    for lang, title, point in (
+        ("ru", "Условия испытаний (воздух в лаборатории в начале каждого прогона)", ","),
+        ("en", "Test conditions (the laboratory's air at the start of each run)", "."),
+    ):
+        text = pdftotext(rendered.paths[(lang, "pdf")])
+        assert title in text
+        table = text[text.index(title) : text.index(title) + 400]
+        for number, temperature_c in enumerate(ROOM_C, start=1):
+            run_id = rendered.ids[f"stage{number}"]
+            row = f"{run_id} {temperature_c:.1f} {ROOM_PRESSURE_KPA:.1f} {ROOM_HUMIDITY_PCT:.0f}".replace(".", point)
+            assert row in table, (lang, row, table)
 
 
 def test_what_a_reader_reads_in_either_language(rendered: Rendered) -> None:

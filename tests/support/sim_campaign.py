@@ -2,6 +2,7 @@
 transports, the simulator and its simulated operator, as `npo run campaign --sim --operator-sim`
 runs them, only smaller (a few conditions of stage 2, a few positions of stage 3).
 
+The room warms from stage to stage (`ROOM_C`), as the operator enters it at each stage's start.
 The deviations a protocol must report happen for real, each at a step chosen here: an instrument
 whose calibration is overdue (the station file says so), a series that fails on a platform fault
 and is retried, a reading that fails and is skipped with the operator's reason (so its position
@@ -36,6 +37,9 @@ RETRIED = "azimuths[1].conditions[2].series"
 SKIPPED = "positions[3].u_y"
 SKIP_REASON = "вольтметр Y перегружен, отсчёт не взят"
 NOTED = "azimuths[2].conditions[1].series"
+ROOM_C = (22.7, 23.4, 24.1)
+"""The room's air temperature as each stage begins: it warms through the day."""
+ROOM_PRESSURE_KPA, ROOM_HUMIDITY_PCT = 99.6, 38.0
 
 CAMPAIGN = """\
 schema: npo-procedure/1
@@ -155,8 +159,12 @@ def build(folder: Path) -> Campaign:
         )
         bench = Bench(load_station(station_file), operator, "ru")
         faults_done: set[str] = set()
+        simulator.model.pressure_kpa, simulator.model.humidity_pct = ROOM_PRESSURE_KPA, ROOM_HUMIDITY_PCT
+        rooms = iter(ROOM_C)
 
         def inject(event: RunEvent) -> None:
+            if isinstance(event, StepStarted) and event.kind == "ambient":
+                simulator.model.air_temperature_c = next(rooms)
             if not isinstance(event, StepStarted) or event.path in faults_done:
                 return
             if event.path == RETRIED and event.kind == "series":
