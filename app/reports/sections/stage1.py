@@ -36,6 +36,29 @@ VERTICALITY = {
     for plane in QUADRANT_PLANES
 }
 """The spindle's verticality in each plane, checked at the start and again before the ДУС part."""
+INITIAL_AZIMUTH = Reads(
+    "initial_azimuth", "entry", "initial_azimuth", ("reading_deg", "platform_deg", "mirror_offset_deg")
+)
+SIGHTING_HEAD = Reads("sighting_head", "set", "sighting_head")
+HEAD_SETTINGS = Reads(
+    "head_settings",
+    "compute",
+    "head_settings",
+    tuple(f"dus_{channel}_{target}_deg" for channel in ("x", "y") for target in ("east", "north")),
+)
+
+
+@dataclass(frozen=True)
+class Sighting:
+    """The initial azimuth from the gyrocompass and the dividing head's settings computed from it."""
+
+    reading_deg: float | None
+    platform_deg: float | None
+    mirror_offset_deg: float | None
+    x_azimuth_deg: float | None
+    head_deg: float | None
+    settings_deg: dict[str, float | None]
+    """``dus_x_east`` … → the head's reading for it."""
 
 
 def trim_of(calibration_step: str, quantity: str) -> Reads:
@@ -78,6 +101,7 @@ class Stage1:
     rows: list[CalibrationRow]
     verticality_deg: dict[str, tuple[float | None, float | None]]
     """Plane → the quadrant's reading at the start and before the ДУС part."""
+    sighting: Sighting
     trend: list[CalibrationEntry]
     """This device's calibrations up to this run, for the trend plot."""
     verdict: str
@@ -110,6 +134,23 @@ def _value(
         return record["value"], None, None, None
     k, dof = coverage[(run.run_id, record["sensor"], record["quantity"], record["phase"])]
     return record["value"], k * record["uncertainty"], k, None if math.isinf(dof) else dof
+
+
+def _sighting(run: StageRun) -> Sighting:
+    def initial(field: str = "") -> float | None:
+        return run.value(INITIAL_AZIMUTH.at(), INITIAL_AZIMUTH.value(field))
+
+    return Sighting(
+        initial("reading_deg"),
+        initial("platform_deg"),
+        initial("mirror_offset_deg"),
+        initial(),
+        run.value(SIGHTING_HEAD.at(), SIGHTING_HEAD.value()),
+        {
+            field.removesuffix("_deg"): run.value(HEAD_SETTINGS.at(), HEAD_SETTINGS.value(field))
+            for field in HEAD_SETTINGS.fields
+        },
+    )
 
 
 def _verticality(run: StageRun, check: str, plane: str) -> float | None:
@@ -157,7 +198,7 @@ def stage1(store: Store, run: StageRun) -> Stage1:
         plane: (_verticality(run, "verticality", plane), _verticality(run, "verticality_again", plane))
         for plane in QUADRANT_PLANES
     }
-    return Stage1(run, rows, verticality, history, verdict, coverage)
+    return Stage1(run, rows, verticality, _sighting(run), history, verdict, coverage)
 
 
 class Stage1Section(Section):
@@ -167,7 +208,13 @@ class Stage1Section(Section):
 
     def reads(self, procedure: Procedure) -> list[Reads]:
         calibrations = [step.id for step in procedure.walk() if step.kind == "compute" and "calibration" in step.spec]
-        return [*VERTICALITY.values(), *dict.fromkeys(trim_of(step, q) for step in calibrations for q in QUANTITIES)]
+        return [
+            *VERTICALITY.values(),
+            INITIAL_AZIMUTH,
+            SIGHTING_HEAD,
+            HEAD_SETTINGS,
+            *dict.fromkeys(trim_of(step, q) for step in calibrations for q in QUANTITIES),
+        ]
 
     def build(self, store: Store, run: StageRun) -> Stage1:
         return stage1(store, run)
