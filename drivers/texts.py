@@ -351,6 +351,7 @@ TERMS: dict[str, dict[str, dict[str, str]]] = {
             "series": "серия",
             "loop": "цикл",
             "procedure": "методика",
+            "ambient": "условия в лаборатории",
         },
         "en": {
             "instruction": "instruction",
@@ -363,6 +364,7 @@ TERMS: dict[str, dict[str, dict[str, str]]] = {
             "series": "series",
             "loop": "loop",
             "procedure": "procedure",
+            "ambient": "laboratory conditions",
         },
     },
     "angle_part": {

@@ -112,7 +112,7 @@ def test_a_position_interrupted_in_its_series_is_run_again_whole(tmp_path: Path)
         superseded = [s["path"].removeprefix("positions[2].") for s in info["steps"] if s["superseded_by"]]
         assert superseded == ["stand", "sa1_a", "u_x", "u_y", "tilt", "sa1_omega", "series"]
         assert all(n == 1 for n in count_current_passed(store, run_id).values()), "no step counted twice"
-        assert len(count_current_passed(store, run_id)) == 1 + 3 * 12
+        assert len(count_current_passed(store, run_id)) == 2 + 3 * 12  # ambient, mount, 3 positions
         # the position starts by setting the stand and SA1 itself: nothing to set first
         assert reestablished == []
         resumed, uninterrupted = errors_by_position(store, run_id), errors_by_position(store, reference)
@@ -169,6 +169,7 @@ def test_stage1_resumed_on_a_fresh_simulator_finds_the_mount_sa1_and_the_trims_a
         assert now[1] == "a"
         reset = [(e.key, e.path) for e in seen if isinstance(e, StateReestablished)]
         assert reset == [
+            ("dividing_head.angle", "sighting_head"),
             ("dividing_head.spindle", "spindle_horizontal"),
             ("sa1", "sa1_a"),
             ("trims", "axx_zero_trim"),

@@ -60,6 +60,17 @@ def start_run(page: Any, server: Server, procedure: str, device: str, operator: 
     return int(page.url.rsplit("/", 1)[1])
 
 
+ROOM = (("ambient.air_temperature_c", "21.5"), ("ambient.pressure_kpa", "100.2"), ("ambient.humidity_pct", "45"))
+"""The room's air, asked as every stage begins."""
+
+
+def room(page: Any) -> None:
+    for key, value in ROOM:
+        wait_key(page, key)
+        page.fill("#answer-value", value)
+        page.click("#answer-send")
+
+
 def angle(page: Any, degrees: str, minutes: str = "", seconds: str = "") -> None:
     page.fill("#angle-deg", degrees)
     page.fill("#angle-min", minutes)
@@ -97,8 +108,9 @@ def test_a_short_stage3_run_from_start_to_protocol(console: Server, page: Any, s
     run_id = start_run(
         page, console, "stage3_kpa5", "НПО-101", "Ivanov", psi_values="[0, 90]", theta_values="[0]", phi_values="[0]"
     )
+    room(page)
     wait_key(page, "instruction.mount")
-    assert "Step 1 of 25" in page.inner_text("#panel-status")
+    assert "Step 2 of 26" in page.inner_text("#panel-status")
     page.click("#answer-yes")
     wait_key(page, "stand.set", "Ψ = 0°")
     page.click("#answer-yes")
@@ -148,6 +160,13 @@ def test_the_start_page_says_what_a_shorter_stage2_series_saves(console: Server,
 
 def test_a_bad_entry_is_asked_again_with_the_reason(console: Server, page: Any, shoot: Any) -> None:
     run_id = start_run(page, console, "stage3_kpa5", "НПО-102", "Petrov", **ONE_POSITION)
+    wait_key(page, "ambient.air_temperature_c")
+    page.fill("#answer-value", "215")  # 21.5 °C with its decimal point lost
+    page.click("#answer-send")
+    page.wait_for_selector("#refusal")
+    assert "215 °C is above the upper limit 40 °C" in page.inner_text("#refusal")
+    assert page.get_attribute("#question", "data-key") == "ambient.air_temperature_c"
+    room(page)
     wait_key(page, "instruction.mount")
     page.click("#answer-yes")
     wait_key(page, "stand.set")
@@ -172,11 +191,12 @@ def test_a_bad_entry_is_asked_again_with_the_reason(console: Server, page: Any, 
     completed(page, console, run_id)
     with Accounts(console.db) as accounts:
         refused = [a for a in accounts.actions(run_id) if a["action"] == "refused"]
-    assert [a["path"] for a in refused] == ["positions[1].stand", "positions[1].stand"]
+    assert [a["path"] for a in refused] == ["ambient", "positions[1].stand", "positions[1].stand"]
 
 
 def test_a_reload_and_another_browser_show_the_same_run(console: Server, browser: Any, page: Any) -> None:
     run_id = start_run(page, console, "stage3_kpa5", "НПО-103", "Sidorov", **ONE_POSITION)
+    room(page)
     question = wait_key(page, "instruction.mount")
     page.reload()
     assert page.url.endswith(f"/runs/{run_id}") and wait_key(page, "instruction.mount") == question
@@ -215,6 +235,7 @@ def test_a_reload_and_another_browser_show_the_same_run(console: Server, browser
 
 def test_an_abort_in_a_series_stops_the_platform_and_sets_sa1_to_a(console: Server, page: Any, shoot: Any) -> None:
     run_id = start_run(page, console, "stage3_kpa5", "НПО-104", "Ivanov", turns="10", speed_dps="2", **ONE_POSITION)
+    room(page)
     wait_key(page, "instruction.mount")
     page.click("#answer-yes")
     wait_key(page, "stand.set")

@@ -75,6 +75,16 @@ def test_a_russian_run_on_a_database_with_an_english_one(russian: Server, page: 
     page.click("#start-run")
     page.wait_for_url(re.compile(r"/runs/\d+$"))
     run_id = int(page.url.rsplit("/", 1)[1])
+    wait_key(page, "ambient.air_temperature_c")
+    assert_russian(page, "the room's air asked")
+    for key, value in (
+        ("ambient.air_temperature_c", "21,5"),
+        ("ambient.pressure_kpa", "100,2"),
+        ("ambient.humidity_pct", "45"),
+    ):
+        wait_key(page, key)
+        page.fill("#answer-value", value)
+        page.click("#answer-send")
     wait_key(page, "instruction.mount")
     assert_russian(page, "the run's page")
     page.click("#answer-yes")

@@ -38,6 +38,7 @@ parameters:
 steps:
   - id: ambient
     kind: ambient
+    title: {ru: "Температура, давление и влажность воздуха", en: "Air temperature, pressure and humidity"}
   - id: mount
     kind: instruction
     text:
