@@ -20,10 +20,12 @@ from drivers.texts import text
 
 @dataclass(frozen=True)
 class AmbientQuantity:
+    """A quantity of the room's air: its unit and its plausible range (a laboratory's room, not every
+    climate)."""
+
     unit: str
     low: float
     high: float
-    """The plausible range: a laboratory's room, not every climate."""
 
 
 AMBIENT: dict[str, AmbientQuantity] = {
