@@ -261,6 +261,9 @@ def test_a_campaign_resumes_in_stage2_with_the_trims_and_the_mount_of_stage1(tmp
     procedure = load(campaign_files(tmp_path))
     with Store(tmp_path / "npo.sqlite") as store:
         with SimulatedBench(seed=SEED) as simulator:
+            # mounted at 75°, not a fresh simulator's 30°: stage 2's first setting (the head at 0°, as at
+            # stage 1's sighting) brings the device back to where it was mounted
+            simulator.model.set_attitude_euler(75.0, 0.0, 0.0)
             session = session_on(simulator, store, tmp_path, stop_at("azimuths[1].conditions[2].series", during=True))
             campaign = session.start(procedure, "SN-23", "Simulated")
             with pytest.raises(Stopped):
