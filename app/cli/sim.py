@@ -3,7 +3,8 @@
     npo sim --station-out sim-station.yaml --seed 1
     npo run stage3_kpa5 --station sim-station.yaml ...     (in another terminal)
 
-Starts `drivers.sim.bench.SimulatedBench`, writes the station file that points at it, prints where
+Starts `drivers.sim.bench.SimulatedBench`, on the stepped clock unless ``--time-scale`` asks for the
+wall clock (so one seed repeats its results), writes the station file that points at it, prints where
 every instrument listens and runs until Ctrl-C or SIGTERM, then stops every server and exits 0. The
 Modbus server (platform unit 1, SA1 unit 2, sim-control unit 9) listens on ``--port`` (default 5020)
 and the voltmeters X and Y on the two ports after it; ``--port 0`` takes free ports. ``--rtu`` puts
@@ -31,6 +32,7 @@ DEFAULT_PORT = 5020
 VOLTMETER_LINKS = ("lan", "visa", "tcp", "pty")
 # drivers.sim.bench's defaults, repeated so that building the parser does not import the simulator
 DEFAULT_TIME_SCALE = 1000.0
+DEFAULT_REQUEST_STEP_S = 50.0
 DEFAULT_LATITUDE_DEG = 55.75
 
 
@@ -42,12 +44,21 @@ def register(commands: argparse._SubParsersAction) -> None:
     )
     sim.add_argument("--station-out", required=True, metavar="FILE", help="where to write the station file")
     sim.add_argument("--seed", type=int, default=1, help="the simulator's seed (default 1)")
-    sim.add_argument(
+    clock = sim.add_mutually_exclusive_group()
+    clock.add_argument(
+        "--step",
+        type=float,
+        metavar="S",
+        help="the stepped clock (the default): simulated time stands still between requests and each request "
+        "to the platform, SA1 or a voltmeter moves it on by S seconds, so one seed gives the same results "
+        f"every time (default {DEFAULT_REQUEST_STEP_S:g})",
+    )
+    clock.add_argument(
         "--time-scale",
         type=float,
-        default=DEFAULT_TIME_SCALE,
         metavar="X",
-        help=f"simulated seconds per real second (default {DEFAULT_TIME_SCALE:g})",
+        help="the wall clock instead: simulated seconds per real second (the readings then depend on when the "
+        f"requests come; {DEFAULT_TIME_SCALE:g} is the usual figure)",
     )
     sim.add_argument(
         "--latitude",
@@ -95,8 +106,10 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 
 def _check(args: argparse.Namespace) -> None:
-    if not (math.isfinite(args.time_scale) and args.time_scale > 0):
+    if args.time_scale is not None and not (math.isfinite(args.time_scale) and args.time_scale > 0):
         raise NpoError(f"--time-scale must be a positive number, not {args.time_scale:g}")
+    if args.step is not None and not (math.isfinite(args.step) and args.step > 0):
+        raise NpoError(f"--step must be a positive number of seconds, not {args.step:g}")
     if not (math.isfinite(args.latitude) and abs(args.latitude) < 90):
         raise NpoError(f"--latitude must be within ±90°, not {args.latitude:g}")
     if not 0 <= args.port <= 65533:
@@ -117,9 +130,11 @@ def serve(
     out = out if out is not None else sys.stdout
     _check(args)
     ports = (args.port + 1, args.port + 2) if args.port else (0, 0)
+    step_s = None if args.time_scale is not None else args.step or DEFAULT_REQUEST_STEP_S
     bench = SimulatedBench(
         args.seed,
         time_scale=args.time_scale,
+        request_step_s=step_s,
         latitude_deg=args.latitude,
         host=args.host,
         modbus_port=args.port,
@@ -140,7 +155,7 @@ def serve(
         except OSError as error:
             raise NpoError(f"cannot write the station file {station}: {error.strerror or error}") from None
         print(
-            f"simulator running: seed {bench.seed}, time scale {args.time_scale:g}×, "
+            f"simulator running: seed {bench.seed}, {bench.clock}, "
             f"latitude {args.latitude:g}°{', trimmed' if args.trimmed else ''}",
             file=out,
         )

@@ -33,16 +33,31 @@ crossing to the edge; ``voltmeter_memory`` the readings a voltmeter's memory hol
 ``trimmed=True`` starts with every knob at its target (as after stage 1), for a stage 3 run on a
 fresh simulator: untrimmed, the accelerometer zeros alone put Θ and Φ off by about 0.2…0.4°.
 
-The clock runs ``time_scale`` times real time (default 1000: a series of 2 turns each way at 6 °/s,
-240 s simulated, takes about 0.3 s). The model itself sustains well over 10 000× (it samples the
-comparator in vectorised chunks); what a series costs in real time is then the drive driver's
-polling and settling, not the model.
+Two clocks:
+
+* the wall clock (``time_scale``): simulated time runs ``time_scale`` times real time (1000 by default:
+  a series of 2 turns each way at 6 °/s, 240 s simulated, takes about 0.3 s). The model itself
+  sustains well over 10 000× (it samples the comparator in vectorised chunks); what a series costs in
+  real time is then the drive driver's polling and settling, not the model. What the instruments
+  read depends on when the requests come, so on the machine's scheduling;
+* the stepped clock (``request_step_s``, with ``time_scale=None``): simulated time stands still
+  between requests, and each request to the bench (a Modbus request to the platform or SA1, a line
+  to a voltmeter, a look at a reply a voltmeter holds) moves it on by ``request_step_s`` before it is
+  served; sim-control's requests take none. Simulated time is then a function of the requests alone,
+  and so are the readings: one seed and one sequence of requests give the same results on every run
+  (`npo sim`'s default, so `npo demo` and `npo run --sim` repeat). The default step, 50 s, is what
+  the drive driver's 50 ms poll cycle is at 1000×: a series takes as many requests as on the wall
+  clock. The drive stops at its target travel at its exact simulated instant and the voltmeters take
+  their readings on the sampling output's pulses, so neither depends on the step; a reading paired
+  by the PC's clock (``sampling: clock``) does, and needs the wall clock.
 """
 
 from __future__ import annotations
 
 import datetime as dt
+import math
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Literal, Self
 
@@ -57,6 +72,8 @@ from drivers.sim.sensors import KNOBS, AccelChannel, RateChannel
 from drivers.sim.sim_operator import SimulatedOperator
 
 DEFAULT_TIME_SCALE = 1000.0
+DEFAULT_REQUEST_STEP_S = 50.0
+"""The stepped clock's time per request (module doc)."""
 DEFAULT_LATITUDE_DEG = 55.75
 PLATFORM_UNIT, RELAY_UNIT, CONTROL_UNIT = 1, 2, DEFAULT_UNIT
 VOLTMETER_IDN = "NPO-BENCH,SIM-{model},SIM-DMM-{channel},1.0"
@@ -100,8 +117,10 @@ class SimulatedBench:
     """The simulator's servers, started and stopped together, and the station file for them.
 
     ``modbus_port`` 0 (the default) and ``voltmeter_ports`` 0 ask the system for free ports.
-    ``modbus`` and ``voltmeters`` choose the links (module doc). A ``model`` given replaces
-    `default_model` (then ``seed``, ``time_scale``, ``latitude_deg`` are its own).
+    ``modbus`` and ``voltmeters`` choose the links (module doc). ``request_step_s`` puts the bench on
+    the stepped clock (module doc; ``time_scale`` is then ignored, the model's clock being the
+    requests). A ``model`` given replaces `default_model` (then ``seed``, ``time_scale``,
+    ``latitude_deg`` are its own; on the stepped clock it must have no time scale).
     """
 
     def __init__(
@@ -120,14 +139,22 @@ class SimulatedBench:
         model: DeviceModel | None = None,
         trigger_latency_s: float = DEFAULT_LATENCY_S,
         voltmeter_memory: int = MEMORY_READINGS,
+        request_step_s: float | None = None,
     ) -> None:
+        if request_step_s is not None and not (math.isfinite(request_step_s) and request_step_s > 0):
+            raise ValueError(f"the stepped clock's step is a positive number of seconds, not {request_step_s!r}")
+        if request_step_s is not None and model is not None and model.time_scale is not None:
+            raise ValueError("a model on the stepped clock has no time scale: its time is the requests'")
         if voltmeters not in VOLTMETER_LINKS:
             raise ValueError(f"voltmeters are on {', '.join(VOLTMETER_LINKS)}, not {voltmeters!r}")
         if modbus not in MODBUS_LINKS:
             raise ValueError(f"Modbus is on {' or '.join(MODBUS_LINKS)}, not {modbus!r}")
-        self.model = (
-            model if model is not None else default_model(seed, time_scale=time_scale, latitude_deg=latitude_deg)
-        )
+        if model is None:
+            scale = None if request_step_s is not None else time_scale
+            model = default_model(seed, time_scale=scale, latitude_deg=latitude_deg)
+        self.model = model
+        self.request_step_s = request_step_s
+        self._on_request: Callable[[], None] | None = self._step_clock if request_step_s is not None else None
         self.seed = self.model.seed
         if trimmed:
             for name in KNOBS:
@@ -159,6 +186,7 @@ class SimulatedBench:
                     control_unit=None,
                     transport="rtu",
                     sampling=self.sampling,
+                    on_request=self._on_request,
                 )
                 self.modbus.start()
                 self.control_server = SimModbusServer(
@@ -178,6 +206,7 @@ class SimulatedBench:
                     relay_unit=RELAY_UNIT,
                     control_unit=CONTROL_UNIT,
                     sampling=self.sampling,
+                    on_request=self._on_request,
                 )
             self.control_server.start()
             channels: tuple[Literal["x", "y"], ...] = ("x", "y")
@@ -203,13 +232,20 @@ class SimulatedBench:
         model_name = VOLTMETER_MODELS.get(self.voltmeter_memory, "DMM")
         idn = VOLTMETER_IDN.format(model=model_name, channel=channel.upper())
         if self._transport == "pty":
-            return PtyScpiServer(source, idn=idn, trigger=trigger)
+            return PtyScpiServer(source, idn=idn, trigger=trigger, on_request=self._on_request)
         try:
-            return TcpScpiServer(source, idn=idn, host=self.host, port=port, trigger=trigger)
+            return TcpScpiServer(
+                source, idn=idn, host=self.host, port=port, trigger=trigger, on_request=self._on_request
+            )
         except OSError as error:
             raise RuntimeError(
                 f"the simulated voltmeter {channel.upper()} could not listen on {self.host}:{port}: {error}"
             ) from error
+
+    def _step_clock(self) -> None:
+        """A request to the bench on the stepped clock: simulated time moves on by one step."""
+        assert self.request_step_s is not None
+        self.model.advance(self.request_step_s)
 
     def stop(self) -> None:
         """Close the clients handed out, then stop every server (each with its own shutdown)."""
@@ -228,6 +264,15 @@ class SimulatedBench:
 
     def __exit__(self, *_: object) -> None:
         self.stop()
+
+    @property
+    def clock(self) -> str:
+        """The clock, in words: ``stepped clock, 50 s a request`` or ``time scale 1000×``."""
+        if self.request_step_s is not None:
+            return f"stepped clock, {self.request_step_s:g} s a request"
+        if self.model.time_scale is None:
+            return "no clock of its own (the model is advanced by hand)"
+        return f"time scale {self.model.time_scale:g}×"
 
     # ------------------------------------------------------------ addresses
     @property
@@ -295,8 +340,7 @@ class SimulatedBench:
         control = f"host: {host}, port: {port}, unit: {CONTROL_UNIT}"
         lines = [
             (
-                f"# The simulated bench (seed {self.seed}, time scale {self.model.time_scale}); written by "
-                "drivers.sim.bench."
+                f"# The simulated bench (seed {self.seed}, {self.clock}); written by drivers.sim.bench."
             ),
             "# Valid only while the simulator that wrote it runs.",
             "site:",

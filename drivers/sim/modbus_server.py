@@ -59,7 +59,10 @@ only). Also
 talks to a unit at a time (a request and its reply are matched per unit).
 
 The model is brought up to wall-clock time (if it has a ``time_scale``) on every request: the
-platform turns and the comparator trips between requests as if in real time.
+platform turns and the comparator trips between requests as if in real time. On the stepped clock
+(`drivers.sim.bench`) ``on_request`` moves the model's time on instead, before each request to the
+platform or the relay is served; sim-control's requests, the operator's hand and the truth, take no
+time.
 """
 
 from __future__ import annotations
@@ -500,7 +503,8 @@ class SimModbusServer:
     or on one RTU line on a pty (``transport="rtu"``; ``line`` its settings, which set the silence
     that ends a frame: the station file must give the same; ``paced``: at its baud rate).
     ``sampling`` is the drive's sampling output, already attached to the model (by default one is
-    made and attached here)."""
+    made and attached here). ``on_request`` is called as each request to the platform or the relay
+    arrives, before it is served (the stepped clock, module doc)."""
 
     def __init__(
         self,
@@ -520,6 +524,7 @@ class SimModbusServer:
         line: LineSettings = RTU_LINE,
         paced: bool = False,
         sampling: SamplingOutput | None = None,
+        on_request: Callable[[], None] | None = None,
     ) -> None:
         if transport not in ("tcp", "rtu"):
             raise ValueError(f"the transport is 'tcp' or 'rtu', not {transport!r}")
@@ -528,7 +533,7 @@ class SimModbusServer:
             raise ValueError("a server must host the platform, the relay or the control unit")
         if len(set(units)) != len(units):
             raise ValueError(f"the platform, the relay and the control unit need distinct unit ids, not {units}")
-        self.model = model
+        self.model, self.on_request = model, on_request
         self.host, self.transport, self.line, self.paced = host, transport, line, paced
         self._requested_port = port
         self._port: int | None = None
@@ -719,6 +724,8 @@ class SimModbusServer:
     def _on_request(self, unit: int, function_code: int) -> None:
         self.requests[unit] += 1
         self._faults[unit].on_request(function_code)
+        if self.on_request is not None and unit != self.control_unit:
+            self.on_request()
 
     def _rtu_reply(self, unit: int, frame: bytes) -> bytes:
         """The reply frame as the faults of ``unit`` leave it (empty: none)."""

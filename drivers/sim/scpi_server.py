@@ -58,16 +58,24 @@ class ScpiVoltmeter:
 
     ``source`` gives the voltage of one sample taken now (``READ?``); ``trigger`` is the trigger
     system and reading memory (`drivers.sim.dmm_trigger`) that ``INIT`` and ``FETCh?`` use, wired to
-    the bench's sampling output for external triggers. After ``*RST`` the range is 10 V, the
+    the bench's sampling output for external triggers. ``on_request``, if given, is called before
+    each line is handled and at each look at a held reply: a bench on the stepped clock moves its
+    time on by a request there (`drivers.sim.bench`), so a held FETCh? is answered once the
+    simulated time has come to its readings. After ``*RST`` the range is 10 V, the
     integration 10 NPLC, the sample count 1, the trigger source IMMediate and the trigger count 1, as
     on the 34401A; ``CONF`` also sets the sample count, the trigger source and count back. A reading
     beyond 120 % of the range reads as the overload value ±9.9E+37.
     """
 
     def __init__(
-        self, source: Callable[[], float], *, idn: str = DEFAULT_IDN, trigger: TriggerSystem | None = None
+        self,
+        source: Callable[[], float],
+        *,
+        idn: str = DEFAULT_IDN,
+        trigger: TriggerSystem | None = None,
+        on_request: Callable[[], None] | None = None,
     ) -> None:
-        self.source, self.idn = source, idn
+        self.source, self.idn, self.on_request = source, idn, on_request
         self.trigger = trigger if trigger is not None else TriggerSystem()
         self.errors: deque[tuple[int, str]] = deque()
         self._lock = threading.Lock()
@@ -95,6 +103,8 @@ class ScpiVoltmeter:
         back, or None for a command or a failed query."""
         header, _, parameters = line.strip().partition(" ")
         header = header.upper()
+        if self.on_request is not None:
+            self.on_request()
         with self._lock:
             injected = self._injected
             if injected is not None and not header.endswith("?") and header.startswith(injected[0]):
@@ -185,6 +195,8 @@ class ScpiVoltmeter:
         return reply if reply is not None else Pending(self._poll_fetch)
 
     def _poll_fetch(self) -> str | None:
+        if self.on_request is not None:
+            self.on_request()
         with self._lock:
             return self._fetched()
 
@@ -252,8 +264,9 @@ class _ScpiServer(ABC):
         idn: str = DEFAULT_IDN,
         baudrate: int | None = None,
         trigger: TriggerSystem | None = None,
+        on_request: Callable[[], None] | None = None,
     ) -> None:
-        self.instrument = ScpiVoltmeter(source, idn=idn, trigger=trigger)
+        self.instrument = ScpiVoltmeter(source, idn=idn, trigger=trigger, on_request=on_request)
         self.baudrate = baudrate
         self.received = bytearray()
         self.transmitted_bytes = 0
@@ -470,8 +483,9 @@ class PtyScpiServer(_ScpiServer):
         idn: str = DEFAULT_IDN,
         baudrate: int | None = None,
         trigger: TriggerSystem | None = None,
+        on_request: Callable[[], None] | None = None,
     ) -> None:
-        super().__init__(source, idn=idn, baudrate=baudrate, trigger=trigger)
+        super().__init__(source, idn=idn, baudrate=baudrate, trigger=trigger, on_request=on_request)
         self._master, self._slave = os.openpty()
         tty.setraw(self._slave)
         os.set_blocking(self._master, False)
@@ -519,8 +533,9 @@ class TcpScpiServer(_ScpiServer):
         port: int = 0,
         baudrate: int | None = None,
         trigger: TriggerSystem | None = None,
+        on_request: Callable[[], None] | None = None,
     ) -> None:
-        super().__init__(source, idn=idn, baudrate=baudrate, trigger=trigger)
+        super().__init__(source, idn=idn, baudrate=baudrate, trigger=trigger, on_request=on_request)
         self._listener = socket.create_server((host, port))
         self.host, self.port = self._listener.getsockname()[:2]
         self.connections = 0

@@ -125,6 +125,7 @@ steps:
         turns: $turns
         speed_dps: $speed_dps
         sample: voltmeter_y
+        sampling: triggered
         name: eps_n
       - id: azimuth
         kind: compute
