@@ -339,9 +339,7 @@ class SimulatedBench:
         host, port = self.host, self.modbus_port
         control = f"host: {host}, port: {port}, unit: {CONTROL_UNIT}"
         lines = [
-            (
-                f"# The simulated bench (seed {self.seed}, {self.clock}); written by drivers.sim.bench."
-            ),
+            (f"# The simulated bench (seed {self.seed}, {self.clock}); written by drivers.sim.bench."),
             "# Valid only while the simulator that wrote it runs.",
             "site:",
             f"  name: {SITE_NAMES.get(self.lang, SITE_NAMES['en'])}",

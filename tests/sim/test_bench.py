@@ -5,12 +5,14 @@ from __future__ import annotations
 
 import argparse
 import io
+import math
 import os
 import signal
 import socket
 import subprocess
 import sys
 import threading
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -23,7 +25,7 @@ from app.station import load_station, open_instruments
 from drivers.errors import DriverError
 from drivers.modbus_platform import ModbusPlatform
 from drivers.scpi_dmm import ScpiDmm
-from drivers.sim.bench import SimulatedBench
+from drivers.sim.bench import SimulatedBench, default_model
 from drivers.sim.control import SimControl
 from drivers.sim.sensors import KNOBS
 from drivers.vocabulary import INSTRUMENTS
@@ -112,6 +114,63 @@ def test_a_series_on_the_bench(bench: SimulatedBench) -> None:
     result = eps_n_from_events(Event(e.direction, e.slope, e.angle_deg) for e in events)
     error = (result.eps_n_deg - bench.model.eps_n_deg() + 180) % 360 - 180
     assert abs(error) < 0.2  # 1 mV of noise on a 0.8 V harmonic, one pair each way
+
+
+def test_on_the_stepped_clock_time_moves_by_a_step_at_each_request_to_the_bench() -> None:
+    with SimulatedBench(seed=3, request_step_s=10.0) as bench:
+        model = bench.model
+        assert model.time_scale is None and bench.clock == "stepped clock, 10 s a request"
+        platform = ModbusPlatform(host=bench.host, port=bench.modbus_port, unit=1)
+        try:
+            start_s = model.t_s
+            platform.angle_deg()
+            assert model.t_s == start_s + 10.0, "one Modbus request, one step"
+            time.sleep(0.05)
+            with SimControl(port=bench.modbus_port) as control:
+                assert control.truth().t_s == start_s + 10.0, "it stands still between requests"
+            assert model.t_s == start_s + 10.0, "sim-control's requests take no time"
+            host, port = bench.voltmeter_url("y").removeprefix("socket://").split(":")
+            with socket.create_connection((host, int(port)), timeout=2.0) as voltmeter:
+                voltmeter.sendall(b"*IDN?\n")
+                assert voltmeter.makefile("rb").readline().startswith(b"NPO-BENCH,")
+            assert model.t_s == start_s + 20.0, "a line to a voltmeter is a request too"
+        finally:
+            platform.close()
+
+
+def stepped_series(seed: int) -> tuple[list[tuple[str, str, float]], float]:
+    """A series of one turn each way on a fresh bench on the stepped clock: its trips, and the true εN."""
+    with SimulatedBench(seed=seed, request_step_s=50.0) as bench:
+        with SimControl(port=bench.modbus_port) as control:
+            control.set_attitude(123.0, 5.0, -7.0)
+        platform = ModbusPlatform(host=bench.host, port=bench.modbus_port, unit=1, settle_s=0.05)
+        try:
+            events = platform.run_series(1.0, 6.0)
+        finally:
+            platform.close()
+        return [(e.direction, e.slope, e.angle_deg) for e in events], bench.model.eps_n_deg()
+
+
+def test_on_the_stepped_clock_a_seed_repeats_its_series_trip_for_trip() -> None:
+    trips, true_eps_n_deg = stepped_series(5)
+    assert {(direction, slope) for direction, slope, _ in trips} == {
+        ("fwd", "up"),
+        ("fwd", "down"),
+        ("rev", "up"),
+        ("rev", "down"),
+    }
+    result = eps_n_from_events(Event(*trip) for trip in trips)
+    assert abs((result.eps_n_deg - true_eps_n_deg + 180) % 360 - 180) < 0.2
+    assert stepped_series(5) == (trips, true_eps_n_deg)
+    assert stepped_series(6)[0] != trips, "another seed, other noise"
+
+
+def test_the_stepped_clock_takes_a_positive_step_and_a_model_without_a_time_scale() -> None:
+    for step_s in (0.0, -1.0, math.inf, math.nan):
+        with pytest.raises(ValueError, match="step"):
+            SimulatedBench(request_step_s=step_s)
+    with pytest.raises(ValueError, match="time scale"):
+        SimulatedBench(model=default_model(time_scale=1000.0), request_step_s=50.0)
 
 
 def test_defects_give_stage_1_work_and_trimmed_starts_at_target() -> None:
@@ -208,11 +267,15 @@ def test_cli_defaults_are_the_bench_defaults(tmp_path: Path) -> None:
     from drivers.sim import bench
 
     assert sim_cli.DEFAULT_TIME_SCALE == bench.DEFAULT_TIME_SCALE
+    assert sim_cli.DEFAULT_REQUEST_STEP_S == bench.DEFAULT_REQUEST_STEP_S
     assert sim_cli.DEFAULT_LATITUDE_DEG == bench.DEFAULT_LATITUDE_DEG
     parser = argparse.ArgumentParser()
     sim_cli.register(parser.add_subparsers())
     args = parser.parse_args(["sim", "--station-out", "s.yaml"])
     assert (args.port, args.seed, args.voltmeters, args.trimmed) == (sim_cli.DEFAULT_PORT, 1, "lan", False)
+    assert (args.step, args.time_scale) == (None, None), "the stepped clock by default"
+    with pytest.raises(SystemExit):
+        parser.parse_args(["sim", "--station-out", "s.yaml", "--step", "5", "--time-scale", "100"])
 
 
 def test_serve_errors_are_npo_errors(tmp_path: Path) -> None:
@@ -226,6 +289,8 @@ def test_serve_errors_are_npo_errors(tmp_path: Path) -> None:
             sim_cli.serve(sim_args(tmp_path, port=port), stop, _Lines())
     with pytest.raises(NpoError, match="time-scale"):
         sim_cli.serve(sim_args(tmp_path, time_scale=0.0), stop, _Lines())
+    with pytest.raises(NpoError, match="step"):
+        sim_cli.serve(sim_args(tmp_path, time_scale=None, step=-5.0), stop, _Lines())
     with pytest.raises(NpoError, match="latitude"):
         sim_cli.serve(sim_args(tmp_path, latitude=95.0), stop, _Lines())
 
