@@ -34,7 +34,8 @@ Simplifications, documented because tests rely on them:
 * with a target travel set (`set_target_travel_deg`), the drive stops by itself exactly when
   |TRAVEL| reaches it, at that simulated instant, however late the next call comes.
 
-Clock: with ``time_scale=None`` the model only moves when ``advance(dt_s)`` is called (unit tests);
+Clock: with ``time_scale=None`` the model only moves when ``advance(dt_s)`` is called (unit tests, and
+the stepped clock of `drivers.sim.bench`, which advances it by a step at each request to the bench);
 with a number, every public call first advances the model by the wall-clock time elapsed since the
 previous call times ``time_scale`` (the servers, and anything else reading it from another thread).
 All public methods hold one re-entrant lock, so servers in several threads see a consistent state.
