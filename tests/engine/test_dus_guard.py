@@ -60,7 +60,7 @@ def test_a_normal_position_passes_with_the_guard_active(tmp_path: Path, store: S
     assert unit == "V"
     assert found["eps_n.harmonic_noise_v"][1] == found["eps_n.harmonic_amplitude_v"][1] == "V"
     shown = store.show_run(run_id)["measurements"]
-    assert next(m["text"] for m in shown if m["name"] == "eps_n.amplitude_estimator") == "peak_to_peak"
+    assert next(m["text"] for m in shown if m["name"] == "eps_n.amplitude_estimator") == "harmonic", "on the triggers"
     measured = found["azimuth.measured_projection"][0]
     assert measured == pytest.approx(amplitude_v * NOMINAL_DUS_SCALE_DPH_PER_V / EARTH_RATE_DPH, rel=1e-12)
     assert measured == pytest.approx(found["azimuth.projection"][0], rel=0.05)
