@@ -28,9 +28,17 @@ START_TIMEOUT_S = 30.0
 
 @contextlib.contextmanager
 def simulator_process(
-    *, seed: int = 1, trimmed: bool = False, lang: str = DEFAULT_LANG, folder: Path | None = None
+    *,
+    seed: int = 1,
+    trimmed: bool = False,
+    lang: str = DEFAULT_LANG,
+    folder: Path | None = None,
+    time_scale: float | None = None,
 ) -> Iterator[Path]:
     """Start `npo sim`, yield the station file it wrote, stop it (SIGTERM, then kill) afterwards.
+
+    The simulator is on its stepped clock, so a seed repeats its results, unless ``time_scale`` puts
+    it on the wall clock (`drivers.sim.bench`).
 
     The simulator also stops by itself when this process ends, however it ends (SIGKILL included): it
     watches its standard input, a pipe whose only writing end this process holds, and the system
@@ -60,7 +68,9 @@ def simulator_process(
             "--lang",
             lang,
             "--until-stdin-closes",
-        ] + (["--trimmed"] if trimmed else [])
+        ]
+        command += ["--trimmed"] if trimmed else []
+        command += ["--time-scale", repr(time_scale)] if time_scale is not None else []
         log = stack.enter_context(tempfile.TemporaryFile(mode="w+"))
         # a session of its own: Ctrl-C at the terminal interrupts the run, whose teardown still needs
         # the simulator, not the simulator itself

@@ -48,6 +48,14 @@ def _add_bench(parser: argparse.ArgumentParser, required: bool) -> None:
         "--lang", choices=("ru", "en"), help=f"the language of the run: its prompts and its record; {LANG_HELP}"
     )
     parser.add_argument("--seed", type=int, default=1, help="with --sim: the simulator's seed (default 1)")
+    parser.add_argument(
+        "--time-scale",
+        type=float,
+        metavar="X",
+        help="with --sim: the simulator on the wall clock, X simulated seconds a second (default: its stepped "
+        "clock, on which a seed repeats its results; the wall clock is for timing something against a running "
+        "series)",
+    )
     add_station_id(parser)
     add_journal(parser)
 
@@ -142,7 +150,12 @@ def bench_for(args: argparse.Namespace, procedure: Procedure) -> Iterator[Bench]
     with contextlib.ExitStack() as stack:
         if args.sim:
             station_file = stack.enter_context(
-                simulator_process(seed=args.seed, trimmed=not trims(procedure), lang=run_language(args.lang))
+                simulator_process(
+                    seed=args.seed,
+                    trimmed=not trims(procedure),
+                    lang=run_language(args.lang),
+                    time_scale=args.time_scale,
+                )
             )
         else:
             station_file = Path(args.station)

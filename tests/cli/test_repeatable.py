@@ -27,9 +27,9 @@ TIMES = re.compile(r"\d{4}-\d\d-\d\d(?:[T ]\d\d:\d\d(?::\d\d(?:\.\d+)?)?(?:[+-]\
 """A date, a date and time, or a time of day: the fields of a protocol that say when it was run and issued."""
 
 
-def stage2(folder: Path, seed: int) -> dict[str, list[tuple[object, ...]]]:
-    """A short stage 2 on a fresh simulator and database; what it recorded, and its protocol (HTML,
-    English) with its dates and times blanked."""
+def stage2(folder: Path, seed: int, *, protocol: bool = True) -> dict[str, list[tuple[object, ...]]]:
+    """A short stage 2 on a fresh simulator and database; what it recorded, and (``protocol``) its
+    protocol (HTML, English) with its dates and times blanked."""
     folder.mkdir()
     db = folder / "npo.sqlite"
     parameters = [arg for value in SHORT_STAGE2 for arg in ("--param", value)]
@@ -38,18 +38,20 @@ def stage2(folder: Path, seed: int) -> dict[str, list[tuple[object, ...]]]:
     command += ["--calibration-override", "a test of the simulator's repeatability"]
     done = subprocess.run(command, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stdout + done.stderr
-    report = [NPO, "report", "1", "--db", str(db), "--format", "html", "--lang", "en", "--out", str(folder)]
-    issued = subprocess.run(report, capture_output=True, text=True, timeout=300)
-    assert issued.returncode == 0, issued.stdout + issued.stderr
     with sqlite3.connect(db) as conn:
         recorded = {what: conn.execute(query).fetchall() for what, query in RECORDED.items()}
-    (protocol,) = folder.glob("*.en.html")
-    recorded["protocol"] = [(TIMES.sub("…", protocol.read_text(encoding="utf-8")),)]
+    if protocol:
+        report = [NPO, "report", "1", "--db", str(db), "--format", "html", "--lang", "en", "--out", str(folder)]
+        issued = subprocess.run(report, capture_output=True, text=True, timeout=300)
+        assert issued.returncode == 0, issued.stdout + issued.stderr
+        (html,) = folder.glob("*.en.html")
+        recorded["protocol"] = [(TIMES.sub("…", html.read_text(encoding="utf-8")),)]
     return recorded
 
 
 def test_the_same_seed_records_the_same_results_another_seed_others(tmp_path: Path) -> None:
-    first, again, other = stage2(tmp_path / "first", 10), stage2(tmp_path / "again", 10), stage2(tmp_path / "other", 11)
+    first, again = stage2(tmp_path / "first", 10), stage2(tmp_path / "again", 10)
+    other = stage2(tmp_path / "other", 11, protocol=False)
     assert len(first["readings"]) > 500 and len(first["series events"]) >= 4, "the series was sampled"
     assert "…" in first["protocol"][0][0], "the protocol's dates are the fields set aside"
     for what in RECORDED:

@@ -34,6 +34,9 @@ POSITIONS: dict[str, Any] = {
     "turns": 1,
 }
 NO_STAGE1 = "a test of kills and resumes, not of the device: stage 3 on the nominal scales"
+WALL_CLOCK = ["--time-scale", "1000"]
+"""The simulator on the wall clock: on its stepped clock a series takes milliseconds and the kills, timed
+by the steps recorded, would seldom land inside a stage-2 condition or a stage-3 position."""
 AGREE_DEG = 0.25
 """Two runs of one seed differ by the stand's setting errors (uniform within the verniers' ±3′ for Ψ,
 ±6′ for Θ and Φ, drawn anew by each process) and the series' noise: a position resumed without its
@@ -211,7 +214,7 @@ def uninterrupted(procedure: Path, parameters: dict[str, Any], database: Path) -
 def test_stage3_killed_six_times_gives_the_uninterrupted_answer(tmp_path: Path) -> None:
     db, reference = tmp_path / "npo.sqlite", tmp_path / "reference.sqlite"
     uninterrupted(procedure_path("stage3_kpa5"), POSITIONS, reference)
-    bench = ["--sim", "--operator-sim", "--seed", str(SEED), "--quiet"]
+    bench = ["--sim", "--operator-sim", "--seed", str(SEED), "--quiet", *WALL_CLOCK]
     positions = [arg for name, value in POSITIONS.items() for arg in ("--param", f"{name}={value}")]
     override = ["--calibration-override", NO_STAGE1]
     run = [NPO, "run", "stage3_kpa5", "--device", "SN-31", "--operator", "Simulated", *positions, *override, *bench]
@@ -242,7 +245,7 @@ def test_a_campaign_killed_in_every_stage_gives_the_uninterrupted_answer(tmp_pat
     (tmp_path / "campaign.yaml").write_text(text, encoding="utf-8")
     db, reference = tmp_path / "npo.sqlite", tmp_path / "reference.sqlite"
     uninterrupted(tmp_path / "campaign.yaml", {}, reference)
-    bench = ["--sim", "--operator-sim", "--seed", str(SEED), "--quiet"]
+    bench = ["--sim", "--operator-sim", "--seed", str(SEED), "--quiet", *WALL_CLOCK]
     run = [NPO, "run", str(tmp_path / "campaign.yaml"), "--device", "SN-32", "--operator", "Simulated", *bench]
     # counted: stage 1's 62 steps and the campaign's step, stage 2's 7, 2 conditions of 5 (71-80) and 2,
     # the campaign's step, stage 3's 1 and 2 positions of 12 (85-108): kills in each stage
