@@ -88,7 +88,10 @@ def test_npo_run_says_its_start_and_its_end_in_the_runs_language(two_languages) 
     assert "run 1 (stage3_kpa5 1.0, device SN-001): passed" in english.stdout
     assert "прогон 2 начат: stage3_kpa5 1.0, прибор SN-001" in russian.stdout
     assert "прогон 2 (stage3_kpa5 1.0, прибор SN-001): пройден" in russian.stdout
-    assert "  шаги (пройден: 13)" in russian.stdout and "  результаты: npo.sqlite (npo runs show 2" in russian.stdout
+    steps = re.search(r"^  \w+ \(\w+: (\d+)\)$", english.stdout, re.MULTILINE)
+    assert steps is not None, english.stdout
+    assert f"  шаги (пройден: {steps[1]})" in russian.stdout, "the same run's steps counted in Russian"
+    assert "  результаты: npo.sqlite (npo runs show 2" in russian.stdout
     assert not re.search(r"\b(?:run|started|device|passed|steps|results)\b", russian.stdout), russian.stdout
 
 

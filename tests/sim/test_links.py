@@ -37,7 +37,7 @@ def store(tmp_path: Path) -> Iterator[Store]:
         yield opened
 
 
-STAGE2 = {"speeds_dps": [6.0], "delays_s": [0.0], "noise_levels_v": [0.002], "repeats": 1}
+STAGE2 = {"speeds_dps": [6.0], "delays_s": [0.0], "noise_levels_v": [0.002], "repeats": 1, "azimuths_deg": [0]}
 ONE_POSITION = {"psi_values": [135], "theta_values": [15], "phi_values": [0]}
 
 
