@@ -32,9 +32,9 @@ from app.storage.store import Store
 
 STATIONS = {"bench-a": 3, "bench-b": 4}
 """Each station's id and its simulator's seed."""
-VERDICTS = ("passed", "failed")
-"""A campaign that ran to its end: on a loaded machine a stage-3 series may lose readings and fail its
-position's checks (the method's verdict, recorded and reported like any other), so either is an end."""
+VERDICTS = ("passed",)
+"""How both campaigns end: npo serve --sim runs on the simulator's stepped clock, so a seed gives the
+same readings whatever the machine's load, and a server stopped in the middle changes nothing of them."""
 CAMPAIGN_S = 900.0
 """How long both campaigns may take on a loaded machine: a deadline, not a measure of speed."""
 
