@@ -5,11 +5,11 @@ step (what it had done is kept, superseded, and counted nowhere), and what the n
 
 from __future__ import annotations
 
-import shutil
 from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+from support.small_campaign import campaign_files
 
 from app.engine.controls import Stopped
 from app.engine.events import RunEvent, SeriesProgressed, StateReestablished, StepStarted
@@ -209,44 +209,6 @@ def test_a_continued_pause_sets_sa1_back_before_the_series_runs_again(tmp_path: 
     log = [entry["message"] for entry in info["log"] if entry["kind"] == "resume"]
     assert any(message.startswith("set again: sa1.position omega, as positions[2].sa1_omega") for message in log), log
     assert any(message.startswith("set again: stand.position") for message in log), log
-
-
-CAMPAIGN = """\
-schema: npo-procedure/1
-id: campaign
-version: "1.0"
-title: {ru: "Кампания", en: "Campaign"}
-instruments: []
-parameters:
-  turns: {value: 1}
-  repeats: {value: 1}
-  speeds_dps: {value: [6.0]}
-  delays_s: {value: [0.0, 0.5]}
-  noise_levels_v: {value: [0.002]}
-  azimuths_deg: {value: [0]}
-  psi_values: {value: [0, 180]}
-  theta_values: {value: [15]}
-  phi_values: {value: [-15]}
-steps:
-  - id: stage1
-    kind: procedure
-    file: stage1_calibration.yaml
-  - id: stage2
-    kind: procedure
-    file: stage2_eps_n.yaml
-    parameters: {turns: $turns, repeats: $repeats, speeds_dps: $speeds_dps, delays_s: $delays_s, noise_levels_v: $noise_levels_v, azimuths_deg: $azimuths_deg}
-  - id: stage3
-    kind: procedure
-    file: stage3_kpa5.yaml
-    parameters: {turns: $turns, psi_values: $psi_values, theta_values: $theta_values, phi_values: $phi_values}
-"""
-
-
-def campaign_files(folder: Path) -> Path:
-    for name in ("stage1_calibration", "stage2_eps_n", "stage3_kpa5"):
-        shutil.copy(procedure_path(name), folder / f"{name}.yaml")
-    (folder / "campaign.yaml").write_text(CAMPAIGN, encoding="utf-8")
-    return folder / "campaign.yaml"
 
 
 def knobs(stored: list[StoredState]) -> dict[str, float]:

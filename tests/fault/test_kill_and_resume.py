@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from support.processes import kill_all, left_alive, simulators_under
+from support.small_campaign import campaign_files
 
 from app.procedures.loader import load
 from app.procedures.shipped import procedure_path
@@ -41,35 +42,6 @@ AGREE_DEG = 0.25
 """Two runs of one seed differ by the stand's setting errors (uniform within the verniers' ±3′ for Ψ,
 ±6′ for Θ and Φ, drawn anew by each process) and the series' noise: a position resumed without its
 state is degrees off."""
-CAMPAIGN = """\
-schema: npo-procedure/1
-id: campaign
-version: "1.0"
-title: {ru: "Кампания", en: "Campaign"}
-instruments: []
-parameters:
-  turns: {value: 1}
-  repeats: {value: 1}
-  speeds_dps: {value: [6.0]}
-  delays_s: {value: [0.0, 0.5]}
-  noise_levels_v: {value: [0.002]}
-  azimuths_deg: {value: [0]}
-  psi_values: {value: [0, 180]}
-  theta_values: {value: [15]}
-  phi_values: {value: [-15]}
-steps:
-  - id: stage1
-    kind: procedure
-    file: STAGE1
-  - id: stage2
-    kind: procedure
-    file: STAGE2
-    parameters: {turns: $turns, repeats: $repeats, speeds_dps: $speeds_dps, delays_s: $delays_s, noise_levels_v: $noise_levels_v, azimuths_deg: $azimuths_deg}
-  - id: stage3
-    kind: procedure
-    file: STAGE3
-    parameters: {turns: $turns, psi_values: $psi_values, theta_values: $theta_values, phi_values: $phi_values}
-"""
 
 
 def counted(db: Path) -> int:
@@ -237,12 +209,7 @@ def test_stage3_killed_six_times_gives_the_uninterrupted_answer(tmp_path: Path) 
 
 
 def test_a_campaign_killed_in_every_stage_gives_the_uninterrupted_answer(tmp_path: Path) -> None:
-    text = CAMPAIGN
-    for number, name in enumerate(("stage1_calibration", "stage2_eps_n", "stage3_kpa5"), start=1):
-        staged = tmp_path / f"{name}.yaml"
-        staged.write_text(procedure_path(name).read_text(encoding="utf-8"), encoding="utf-8")
-        text = text.replace(f"STAGE{number}", staged.name)
-    (tmp_path / "campaign.yaml").write_text(text, encoding="utf-8")
+    campaign_files(tmp_path)
     db, reference = tmp_path / "npo.sqlite", tmp_path / "reference.sqlite"
     uninterrupted(tmp_path / "campaign.yaml", {}, reference)
     bench = ["--sim", "--operator-sim", "--seed", str(SEED), "--quiet", *WALL_CLOCK]
