@@ -34,11 +34,12 @@ def simulator_process(
     lang: str = DEFAULT_LANG,
     folder: Path | None = None,
     time_scale: float | None = None,
+    step_s: float | None = None,
 ) -> Iterator[Path]:
     """Start `npo sim`, yield the station file it wrote, stop it (SIGTERM, then kill) afterwards.
 
-    The simulator is on its stepped clock, so a seed repeats its results, unless ``time_scale`` puts
-    it on the wall clock (`drivers.sim.bench`).
+    The simulator is on its stepped clock (of ``step_s`` a request, else its default), so a seed repeats
+    its results, unless ``time_scale`` puts it on the wall clock (`drivers.sim.bench`).
 
     The simulator also stops by itself when this process ends, however it ends (SIGKILL included): it
     watches its standard input, a pipe whose only writing end this process holds, and the system
@@ -71,6 +72,7 @@ def simulator_process(
         ]
         command += ["--trimmed"] if trimmed else []
         command += ["--time-scale", repr(time_scale)] if time_scale is not None else []
+        command += ["--step", repr(step_s)] if step_s is not None else []
         log = stack.enter_context(tempfile.TemporaryFile(mode="w+"))
         # a session of its own: Ctrl-C at the terminal interrupts the run, whose teardown still needs
         # the simulator, not the simulator itself

@@ -1,6 +1,8 @@
 """Suite-wide settings: under CI, hypothesis draws the same examples every run, so a submission
-passes or fails on its code, not on the day's random draw; elsewhere it explores afresh. The results
-databases of both engines, SQLite and a PostgreSQL server of the suite's own."""
+passes or fails on its code, not on the day's random draw; elsewhere it explores afresh. The slow tests
+first, so that the two workers `make test` runs (pytest-xdist, a file to a worker) end together rather
+than one of them starting a two-minute file last. The results databases of both engines, SQLite and a
+PostgreSQL server of the suite's own."""
 
 from __future__ import annotations
 
@@ -16,6 +18,10 @@ from support.sim_campaign import Campaign, build
 settings.register_profile("ci", derandomize=True, print_blob=True)
 if os.environ.get("CI"):
     settings.load_profile("ci")
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
 
 
 @pytest.fixture(scope="session")

@@ -48,7 +48,15 @@ def _add_bench(parser: argparse.ArgumentParser, required: bool) -> None:
         "--lang", choices=("ru", "en"), help=f"the language of the run: its prompts and its record; {LANG_HELP}"
     )
     parser.add_argument("--seed", type=int, default=1, help="with --sim: the simulator's seed (default 1)")
-    parser.add_argument(
+    clock = parser.add_mutually_exclusive_group()
+    clock.add_argument(
+        "--step",
+        type=float,
+        metavar="S",
+        help="with --sim: the simulator's stepped clock, each request to the bench S simulated seconds (default: "
+        "the simulator's own step); a smaller step makes a series take longer in real time, not read otherwise",
+    )
+    clock.add_argument(
         "--time-scale",
         type=float,
         metavar="X",
@@ -155,6 +163,7 @@ def bench_for(args: argparse.Namespace, procedure: Procedure) -> Iterator[Bench]
                     trimmed=not trims(procedure),
                     lang=run_language(args.lang),
                     time_scale=args.time_scale,
+                    step_s=args.step,
                 )
             )
         else:

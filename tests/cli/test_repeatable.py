@@ -12,6 +12,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 NPO = str(Path(sys.executable).with_name("npo"))
 SHORT_STAGE2 = ["turns=1", "speeds_dps=[6]", "delays_s=[0.5]", "noise_levels_v=[0.01]", "repeats=1"]
 RECORDED = {
@@ -49,6 +51,7 @@ def stage2(folder: Path, seed: int, *, protocol: bool = True) -> dict[str, list[
     return recorded
 
 
+@pytest.mark.slow
 def test_the_same_seed_records_the_same_results_another_seed_others(tmp_path: Path) -> None:
     first, again = stage2(tmp_path / "first", 10), stage2(tmp_path / "again", 10)
     other = stage2(tmp_path / "other", 11, protocol=False)

@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import pytest
 from support.processes import kill_all, left_alive, simulators_under
 from support.small_campaign import campaign_files
 
@@ -35,9 +36,12 @@ POSITIONS: dict[str, Any] = {
     "turns": 1,
 }
 NO_STAGE1 = "a test of kills and resumes, not of the device: stage 3 on the nominal scales"
-WALL_CLOCK = ["--time-scale", "1000"]
-"""The simulator on the wall clock: on its stepped clock a series takes milliseconds and the kills, timed
-by the steps recorded, would seldom land inside a stage-2 condition or a stage-3 position."""
+STEP_S = 10.0
+"""The simulator's stepped clock with a step shorter than its default: at 50 s a request a series takes
+milliseconds and the kills, timed by the steps recorded, would seldom land inside a stage-2 condition or a
+stage-3 position; at 10 s it takes about as long as on the wall clock at 1000×, and what the runs read
+still does not depend on the machine's load (on the wall clock a loaded machine put Θ 0.6° off)."""
+CLOCK = ["--step", repr(STEP_S)]
 AGREE_DEG = 0.25
 """Two runs of one seed differ by the stand's setting errors (uniform within the verniers' ±3′ for Ψ,
 ±6′ for Θ and Φ, drawn anew by each process) and the series' noise: a position resumed without its
@@ -171,7 +175,10 @@ def assert_agree(resumed: dict[str, float], uninterrupted: dict[str, float], wit
 def uninterrupted(procedure: Path, parameters: dict[str, Any], database: Path) -> None:
     """The run as `npo run PROCEDURE --sim --operator-sim --seed SEED` makes it, in this process."""
     loaded = load(procedure)
-    with SimulatedBench(seed=SEED, trimmed=not trims(loaded)) as simulator, Store(database) as store:
+    with (
+        SimulatedBench(seed=SEED, trimmed=not trims(loaded), request_step_s=STEP_S) as simulator,
+        Store(database) as store,
+    ):
         station = load_station(simulator.write_station(database.with_suffix(".station.yaml")))
         session = Session(
             store, Bench(station, simulated_operator(station, "en"), "en"), calibration_override=NO_STAGE1
@@ -183,10 +190,11 @@ def uninterrupted(procedure: Path, parameters: dict[str, Any], database: Path) -
             session.bench.close()
 
 
+@pytest.mark.slow
 def test_stage3_killed_six_times_gives_the_uninterrupted_answer(tmp_path: Path) -> None:
     db, reference = tmp_path / "npo.sqlite", tmp_path / "reference.sqlite"
     uninterrupted(procedure_path("stage3_kpa5"), POSITIONS, reference)
-    bench = ["--sim", "--operator-sim", "--seed", str(SEED), "--quiet", *WALL_CLOCK]
+    bench = ["--sim", "--operator-sim", "--seed", str(SEED), "--quiet", *CLOCK]
     positions = [arg for name, value in POSITIONS.items() for arg in ("--param", f"{name}={value}")]
     override = ["--calibration-override", NO_STAGE1]
     run = [NPO, "run", "stage3_kpa5", "--device", "SN-31", "--operator", "Simulated", *positions, *override, *bench]
@@ -208,11 +216,12 @@ def test_stage3_killed_six_times_gives_the_uninterrupted_answer(tmp_path: Path) 
     assert [run["status"] for run in json.loads(listing.stdout)] == ["passed"]
 
 
+@pytest.mark.slow
 def test_a_campaign_killed_in_every_stage_gives_the_uninterrupted_answer(tmp_path: Path) -> None:
     campaign_files(tmp_path)
     db, reference = tmp_path / "npo.sqlite", tmp_path / "reference.sqlite"
     uninterrupted(tmp_path / "campaign.yaml", {}, reference)
-    bench = ["--sim", "--operator-sim", "--seed", str(SEED), "--quiet", *WALL_CLOCK]
+    bench = ["--sim", "--operator-sim", "--seed", str(SEED), "--quiet", *CLOCK]
     run = [NPO, "run", str(tmp_path / "campaign.yaml"), "--device", "SN-32", "--operator", "Simulated", *bench]
     # counted: stage 1's 62 steps and the campaign's step, stage 2's 7, 2 conditions of 5 (71-80) and 2,
     # the campaign's step, stage 3's 1 and 2 positions of 12 (85-108): kills in each stage

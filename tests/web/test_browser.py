@@ -319,6 +319,7 @@ def test_sign_in_is_required_off_loopback_and_forms_need_the_token(signed: Serve
     page.wait_for_url(re.compile(r"/login"))
 
 
+@pytest.mark.slow
 def test_the_whole_campaign_watched_with_the_simulated_operator(tmp_path: Path, page: Any, shoot: Any) -> None:
     server = start_server(tmp_path / "npo.sqlite", "--sim", "--operator-sim", "--lang", "ru")
     try:
