@@ -76,7 +76,7 @@ class JournaledStore(Store):
         """``forwarder``: one that outlives this store (the console's, for all its runs), else its own."""
         super().__init__(Path(journal))
         assert isinstance(self.conn, sqlite3.Connection), "a journal is a SQLite file"
-        self.conn.executescript(journal_schema())
+        prepare_journal(self.conn)
         self.server = server
         self.station_id = station_id
         self._owns_forwarder = forwarder is None
@@ -92,15 +92,7 @@ class JournaledStore(Store):
     def _record(
         self, conn: Connection, operation: str, run_id: int, payload: dict[str, Any], at: str, local_id: int | None
     ) -> None:
-        run_uuid = conn.execute("SELECT run_uuid FROM runs WHERE id = ?", (run_id,)).fetchone()[0]
-        number = conn.execute(
-            "SELECT COALESCE(MAX(run_seq), 0) + 1 FROM journal WHERE run_uuid = ?", (run_uuid,)
-        ).fetchone()[0]
-        conn.execute(
-            "INSERT INTO journal (station_id, run_uuid, run_seq, operation, payload, at, local_id) "
-            "VALUES (?, ?, ?, ?, ?, ?, ?)",
-            (self.station_id, run_uuid, number, operation, json.dumps(payload, ensure_ascii=False), at, local_id),
-        )
+        write_record(conn, self.station_id, operation, run_id, payload, at, local_id)
 
     def _journaled(
         self, operation: str, run_of: Callable[[Any], int], write: Callable[[], Any], payload: dict[str, Any]
@@ -198,6 +190,40 @@ class JournaledStore(Store):
         return server_run_id(self.conn, run_id)
 
 
+def write_record(
+    conn: Connection,
+    station_id: str,
+    operation: str,
+    run_id: int,
+    payload: dict[str, Any],
+    at: str,
+    local_id: int | None = None,
+) -> None:
+    """The record of a write to the journal's run ``run_id``, in the write's transaction: the next
+    number of the run."""
+    run_uuid = conn.execute("SELECT run_uuid FROM runs WHERE id = ?", (run_id,)).fetchone()[0]
+    number = conn.execute(
+        "SELECT COALESCE(MAX(run_seq), 0) + 1 FROM journal WHERE run_uuid = ?", (run_uuid,)
+    ).fetchone()[0]
+    conn.execute(
+        "INSERT INTO journal (station_id, run_uuid, run_seq, operation, payload, at, local_id) "
+        "VALUES (?, ?, ?, ?, ?, ?, ?)",
+        (station_id, run_uuid, number, operation, json.dumps(payload, ensure_ascii=False), at, local_id),
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class Journaling:
+    """How a writer beside the store (the console's record of who did what, `app.web.accounts`)
+    journals its writes: the station's name, and the forwarder to wake once one is committed."""
+
+    station_id: str
+    forwarder: Forwarder
+
+    def record(self, conn: Connection, operation: str, run_id: int, payload: dict[str, Any], at: str) -> None:
+        write_record(conn, self.station_id, operation, run_id, payload, at)
+
+
 def server_run_id(journal: Connection, run_id: int) -> int | None:
     """The id on the server of the journal's run ``run_id``, once its creation is forwarded."""
     row = journal.execute(
@@ -233,12 +259,32 @@ def station_forwarder(journal: Path, server: str, report: Report | None = None) 
     """A forwarder of the journal for as long as its owner lives (the console's), the journal made first."""
     with Store(journal) as store:
         assert isinstance(store.conn, sqlite3.Connection), "a journal is a SQLite file"
-        store.conn.executescript(journal_schema())
+        prepare_journal(store.conn)
     return Forwarder(journal, server, report)
 
 
 JOURNALED = ("create_run", "claim_run", "finish_run", "interrupt_run", "log", "record_step", "restart_group")
 """Every write method of `Store` the engine uses: `JournaledStore` journals each."""
+CONSOLE_RECORDS = ("console_action", "step_users")
+"""The console's records of who did what (`app.web.accounts`), journaled beside the engine's writes."""
+STEP_USERS_SQL = (
+    "INSERT INTO step_users (step_id, user_name, signed_in, answers) VALUES (?, ?, ?, ?) "
+    "ON CONFLICT (step_id, user_name) DO UPDATE SET signed_in = excluded.signed_in, answers = excluded.answers"
+)
+"""Who did a step, written again when its attempt is done again: in the journal, and on the server."""
+
+
+def prepare_journal(conn: sqlite3.Connection) -> None:
+    """The journal's table in a results file: made, or remade when it was made by a version that knew
+    fewer operations (its rows kept, in their order)."""
+    found = conn.execute("SELECT sql FROM sqlite_master WHERE type = 'table' AND name = 'journal'").fetchone()
+    if found is not None and not all(f"'{operation}'" in found[0] for operation in JOURNALED + CONSOLE_RECORDS):
+        conn.executescript(
+            "BEGIN IMMEDIATE;\nALTER TABLE journal RENAME TO journal_before;\n"
+            + journal_schema()
+            + "\nINSERT INTO journal SELECT * FROM journal_before;\nDROP TABLE journal_before;\nCOMMIT;"
+        )
+    conn.executescript(journal_schema())
 
 
 def _step_record(data: dict[str, Any]) -> StepRecord:
@@ -469,6 +515,24 @@ def _apply(ids: Ids, server: Store, operation: str, payload: dict[str, Any]) -> 
     elif operation == "log":
         step_id = ids.server("record_step", payload["step"])
         server.log(run_id, payload["kind"], payload["message"], step_id, payload.get("said", ""))
+    elif operation == "console_action":
+        ids.on_server.execute(
+            "INSERT INTO console_actions (run_id, path, user_name, signed_in, action, detail, at) "
+            "VALUES (?, ?, ?, ?, ?, ?, ?)",
+            (
+                run_id,
+                payload["path"],
+                payload["user"],
+                int(payload["signed_in"]),
+                payload["action"],
+                payload["detail"],
+                payload["at"],
+            ),
+        )
+    elif operation == "step_users":
+        step_id = ids.server("record_step", payload["step"])
+        for user, signed_in, answers in payload["users"]:
+            ids.on_server.execute(STEP_USERS_SQL, (step_id, user, signed_in, answers))
     else:
         raise StorageError(f"unknown journal record {operation!r}")
     return None

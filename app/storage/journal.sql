@@ -7,7 +7,8 @@ CREATE TABLE IF NOT EXISTS journal (
     run_uuid   TEXT NOT NULL,
     run_seq    INTEGER NOT NULL,               -- the record's number within its run
     operation  TEXT NOT NULL CHECK (operation IN ('create_run', 'claim_run', 'finish_run', 'interrupt_run', 'log',
-                                                  'record_step', 'restart_group')),
+                                                  'record_step', 'restart_group', 'console_action',
+                                                  'step_users')),
     payload    TEXT NOT NULL,                  -- the write's arguments (JSON), with the journal's own ids
     at         TEXT NOT NULL,                  -- when the station wrote it: the time the server records
     local_id   INTEGER,                        -- the row it made here (a run, a step)

@@ -12,7 +12,10 @@ life. Then:
   found there is shown from the journal;
 - a protocol is issued on the server, of a run whose records the server holds, all of them;
 - while the server cannot take the records, every page says that results are held locally, and how
-  many records.
+  many records; the forwarder makes its first pass as the console starts, so a backlog an earlier
+  session left is sent (or said) at once;
+- the console starts while the server cannot be reached: its accounts answer from the journal's copy
+  (`app.web.accounts`), and who did what is journaled with the runs (`journaling`).
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from app.storage.connection import Connection, StorageError, connect, is_server
-from app.storage.journal import Backlog, Forwarder, Report, station_forwarder, station_store
+from app.storage.journal import Backlog, Forwarder, Journaling, Report, lab_station_id, station_forwarder, station_store
 from app.storage.store import Store
 
 
@@ -44,10 +47,19 @@ class Lab:
         self.forwarder: Forwarder | None = (
             station_forwarder(self.journal, str(self.server), report) if self.journal is not None else None
         )
+        if self.forwarder is not None:
+            self.forwarder.kick()
 
     @property
     def journaled(self) -> bool:
         return self.journal is not None
+
+    @property
+    def journaling(self) -> Journaling | None:
+        """How the console's own records (who did what) are journaled; None without a journal."""
+        if self.forwarder is None:
+            return None
+        return Journaling(lab_station_id(self.station_id), self.forwarder)
 
     @property
     def records(self) -> Path | str:

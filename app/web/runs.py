@@ -232,7 +232,7 @@ class RunManager:
         self.operator_sim = operator_sim
         if operator_sim and not self.simulated:
             raise NpoError(f"{station.source}: a simulated operator needs a simulator's station (npo sim or --sim)")
-        self.accounts = Accounts(self.db_path, self.lab.journal)
+        self.accounts = Accounts(self.db_path, self.lab.journal, self.lab.journaling)
         self.live: LiveRun | None = None
         self.stopping = False
         self._sim_trimmed = False
