@@ -17,6 +17,7 @@ from app.errors import NpoError
 from app.storage.connection import StorageError, connect, is_server
 from app.storage.history import CalibrationEntry, Period, calibration_history, run_history
 from app.storage.journal import Backlog
+from app.storage.lab import lab_calibration_history
 from app.storage.store import RUN_STATUSES, Store
 from drivers.texts import DEFAULT_LANG
 from drivers.vocabulary import QUANTITIES, SENSORS
@@ -41,6 +42,7 @@ CALIBRATION_COLUMNS = (
     "limit",
     "limit_kind",
     "exceeded",
+    "held",
 )
 RUN_COLUMNS = (
     "run_id",
@@ -77,8 +79,8 @@ def _common(parser: argparse.ArgumentParser, *, formats: bool = True) -> None:
     parser.add_argument(
         "--journal",
         metavar="FILE",
-        help="with --db URL: a station's journal, whose history is shown when the server cannot be reached "
-        "(with a note saying so)",
+        help="with --db URL: a station's journal: the calibrations it holds that the server has not got yet are "
+        "shown with the server's (held: yes); when the server cannot be reached, the journal's history (with a note)",
     )
 
 
@@ -113,25 +115,40 @@ def register(commands: argparse._SubParsersAction) -> None:
     plot.set_defaults(handler=_plot)
 
 
-def _open(args: argparse.Namespace) -> Store:
-    """The database to read: the lab's server, or with ``--journal`` the station's journal when the
-    server cannot be reached, said on stderr; records the journal holds unforwarded are named."""
+def _journal_of(args: argparse.Namespace) -> tuple[Path | str, Path | None]:
+    """The database to read and the ``--journal`` beside it (checked), or None."""
     location = existing_database(args.db)
     if args.journal is None:
-        return Store(location, create=False)
+        return location, None
     journal = Path(args.journal)
     if not is_server(location):
         raise NpoError(f"--journal {journal} goes with --db postgresql://…, the lab's server")
     if not journal.exists():
         raise NpoError(f"{journal}: no such journal")
+    return location, journal
+
+
+def _server_or_journal(location: Path | str, journal: Path) -> Store | None:
+    """The lab's server, None when it cannot be reached (said on stderr: the journal's history then)."""
     try:
-        server = Store(location)
+        return Store(location)
     except StorageError as error:
         print(
             f"npo: the lab's server cannot be reached ({error}): the history of this station's journal "
             f"{journal} only, not the lab's",
             file=sys.stderr,
         )
+        return None
+
+
+def _open(args: argparse.Namespace) -> Store:
+    """The database to read: the lab's server, or with ``--journal`` the station's journal when the
+    server cannot be reached, said on stderr; records the journal holds unforwarded are named."""
+    location, journal = _journal_of(args)
+    if journal is None:
+        return Store(location, create=False)
+    server = _server_or_journal(location, journal)
+    if server is None:
         return Store(journal, create=False)
     with contextlib.closing(connect(journal, create=False)) as conn:
         held = Backlog(conn).count()
@@ -167,15 +184,31 @@ def _emit(rows: Sequence[dict[str, Any]], columns: Sequence[str], fmt: str) -> N
 
 
 def _calibration_entries(args: argparse.Namespace) -> list[CalibrationEntry]:
-    """The calibrations the command's filters select."""
-    with _open(args) as store:
-        return calibration_history(
-            store,
-            device=args.device,
-            sensor=args.sensor,
-            quantity=args.quantity,
-            period=Period.of_dates(args.since, args.until),
+    """The calibrations the command's filters select; with ``--journal``, the server's and those the
+    journal holds that the server has not got yet (`app.storage.lab.lab_calibration_history`)."""
+    filters: dict[str, Any] = {
+        "device": args.device,
+        "sensor": args.sensor,
+        "quantity": args.quantity,
+        "period": Period.of_dates(args.since, args.until),
+    }
+    location, journal = _journal_of(args)
+    if journal is None:
+        with Store(location, create=False) as store:
+            return calibration_history(store, **filters)
+    with contextlib.ExitStack() as stack:
+        server = _server_or_journal(location, journal)
+        if server is not None:
+            stack.enter_context(server)
+        kept = stack.enter_context(Store(journal, create=False))
+        entries = lab_calibration_history(server, kept, **filters)
+    held = sum(1 for entry in entries if entry.held)
+    if held:
+        print(
+            f"npo: {held} calibrations held in {journal} are not on the server yet (held: yes; npo sync)",
+            file=sys.stderr,
         )
+    return entries
 
 
 def _calibrations(args: argparse.Namespace) -> int:
@@ -206,8 +239,14 @@ def _plot(args: argparse.Namespace) -> int:
 
     if not args.out.lower().endswith((".svg", ".png")):
         raise NpoError(f"--out {args.out}: the file must end in .svg or .png")
-    entries = _calibration_entries(args)
-    with _open(args) as store:
+    with _open(args) as store:  # the server's or, without it, the journal's: the coverage is read where they are
+        entries = calibration_history(
+            store,
+            device=args.device,
+            sensor=args.sensor,
+            quantity=args.quantity,
+            period=Period.of_dates(args.since, args.until),
+        )
         coverage = stage1_coverage(store, [e.run_id for e in entries])
     figure = trend_figure(entries, Labels(args.lang), coverage)
     if figure is None:

@@ -246,6 +246,37 @@ class Provisional:
         return text("issued.provisional", lang, path=self.path, protocol_lang=self.lang, format=self.format)
 
 
+@dataclass(frozen=True)
+class ProvisionalProtocol:
+    """The protocol of a station's runs as its journal holds them: marked provisional on every page, not
+    numbered, recorded nowhere, signed by no one (`npo report --journal`, the console of a station whose
+    runs the server does not hold yet)."""
+
+    protocol: Protocol
+    stem: str
+    """``provisional-STATION-RUN``: never a protocol's number."""
+    issued: str
+
+    def file_name(self, lang: str, fmt: str) -> str:
+        return f"{self.stem}.{lang}.{fmt}"
+
+    def render(self, lang: str, fmt: str, study: StudyResult | None = None) -> bytes:
+        if fmt not in FORMATS:
+            raise ValueError(f"format {fmt!r} is not html or pdf")
+        html = _render(self.protocol, self.protocol.record, lang, study)
+        return html if fmt == "html" else render_pdf(html, self.issued, f"{self.stem}/{lang}")
+
+
+def provisional_protocol(journal: Store, run_ids: Sequence[int], today: dt.date | None = None) -> ProvisionalProtocol:
+    """The provisional protocol of ``run_ids`` (the journal's ids) from a station's journal."""
+    stage_ids = stage_run_ids(journal, run_ids)
+    first = journal.run_row(min(run_ids))
+    station_id = first["station_id"] or "station"
+    issued = (today or dt.datetime.now(dt.UTC).date()).isoformat()
+    record = ProtocolRecord(0, "", issued, tuple(stage_ids), provisional=True, station_id=station_id)
+    return ProvisionalProtocol(build(journal, record), f"provisional-{station_id}-{first['run_uuid'][:8]}", issued)
+
+
 def provisional_protocols(
     journal: Store,
     run_ids: Sequence[int],
@@ -255,27 +286,18 @@ def provisional_protocols(
     today: dt.date | None = None,
     study: StudyResult | None = None,
 ) -> list[Provisional]:
-    """The protocol of ``run_ids`` (the journal's ids) rendered from a station's journal, marked
-    provisional, not numbered and not recorded: files named ``provisional-STATION-RUN``, never a
-    protocol's number."""
+    """The provisional protocol of ``run_ids`` (`provisional_protocol`) written in each language and
+    format: files named ``provisional-STATION-RUN``."""
     for fmt in formats:
         if fmt not in FORMATS:
             raise ValueError(f"format {fmt!r} is not html or pdf")
-    stage_ids = stage_run_ids(journal, run_ids)
-    first = journal.run_row(min(run_ids))
-    station_id = first["station_id"] or "station"
-    issued = (today or dt.datetime.now(dt.UTC).date()).isoformat()
-    record = ProtocolRecord(0, "", issued, tuple(stage_ids), provisional=True, station_id=station_id)
-    protocol = build(journal, record)
+    provisional = provisional_protocol(journal, run_ids, today)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    stem = f"provisional-{station_id}-{first['run_uuid'][:8]}"
     written = []
     for lang in langs:
-        html = _render(protocol, record, lang, study)
         for fmt in formats:
-            path = out / f"{stem}.{lang}.{fmt}"
-            data = html if fmt == "html" else render_pdf(html, issued, f"{stem}/{lang}")
-            path.write_bytes(data)
+            path = out / provisional.file_name(lang, fmt)
+            path.write_bytes(provisional.render(lang, fmt, study))
             written.append(Provisional(path, lang, fmt))
     return written

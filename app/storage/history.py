@@ -19,6 +19,7 @@ calibration of the first result in a period is one indexed look-up per device, s
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as dt
 import math
 from collections.abc import Mapping
@@ -76,6 +77,9 @@ class CalibrationEntry:
     """``absolute`` (in ``unit``) or ``relative`` (a fraction of the previous value)."""
     change_exceeded: bool
     drift_exceeded: bool
+    held: bool = False
+    """From a station's journal, not on the lab's server yet (`app.storage.lab`): ``run_id`` is the
+    journal's."""
 
     @property
     def exceeded(self) -> bool:
@@ -204,6 +208,42 @@ def calibration_history(
         if after is not None and math.isfinite(after["value"]):
             previous_after[partition] = (after["value"], run_id)
     return entries
+
+
+def chained(entries: list[CalibrationEntry]) -> list[CalibrationEntry]:
+    """Calibrations of two sources (a lab's server and a station's journal) as one history: in the
+    order `calibration_history` gives, each compared with the one before it of the same device,
+    sensor and quantity, the first of each with the previous its own source found."""
+    ordered = sorted(entries, key=lambda e: (e.device, e.sensor, e.quantity, e.date))
+    result: list[CalibrationEntry] = []
+    last: tuple[str, str, str] | None = None
+    prior: tuple[float, int] | None = None
+    for entry in ordered:
+        partition = (entry.device, entry.sensor, entry.quantity)
+        if partition != last:
+            last = partition
+            prior = (
+                None
+                if entry.previous is None or entry.previous_run_id is None
+                else (entry.previous, entry.previous_run_id)
+            )
+        previous, previous_run = prior if prior else (None, None)
+        change = entry.after - previous if entry.after is not None and previous is not None else None
+        drift = entry.before - previous if entry.before is not None and previous is not None else None
+        result.append(
+            dataclasses.replace(
+                entry,
+                previous=previous,
+                previous_run_id=previous_run,
+                change=change,
+                drift=drift,
+                change_exceeded=_exceeds(change, previous, entry.limit, entry.limit_kind),
+                drift_exceeded=_exceeds(drift, previous, entry.limit, entry.limit_kind),
+            )
+        )
+        if entry.after is not None and math.isfinite(entry.after):
+            prior = (entry.after, entry.run_id)
+    return result
 
 
 def _previous_after(store: Store, partition: tuple[int, str, str], created: str) -> tuple[float, int] | None:

@@ -7,15 +7,21 @@ journal, as the server holds it (its station, its run UUID, the steps that compu
 and the calibration), so that the run names it like any other, a resume takes the same values again
 and a provisional protocol prints them. The copy is not a record of the journal: nothing of it is
 forwarded, and a forwarded run names its calibration run by the run's UUID on the server.
+
+`lab_calibration_history` is a device's history as the station knows it: the server's calibrations
+with those the journal holds and the server has not got yet (marked ``held``), each once: a
+calibration forwarded is the server's, the journal's copy of it left out.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 
 from app.storage.connection import StorageError
+from app.storage.history import CalibrationEntry, Period, calibration_history, chained
 from app.storage.store import Store, inserted
 
 
@@ -117,3 +123,61 @@ def copy_calibration_run(journal: Store, server: Store, server_run_id: int) -> i
                 ),
             )
     return run_id
+
+
+def held_calibrations(journal: Store) -> set[tuple[int, str, str]]:
+    """(journal's run, sensor, quantity) of each calibration recorded by a step the server has not got yet."""
+    return {
+        (int(row[0]), str(row[1]), str(row[2]))
+        for row in journal.conn.execute(
+            "SELECT DISTINCT c.run_id, c.sensor, c.quantity FROM calibrations c JOIN journal j "
+            "ON j.operation = 'record_step' AND j.local_id = c.step_id WHERE j.forwarded IS NULL"
+        )
+    }
+
+
+def _uuids(store: Store, run_ids: set[int]) -> dict[int, str]:
+    found: dict[int, str] = {}
+    listed = sorted(run_ids)
+    for start in range(0, len(listed), 500):  # below SQLite's limit of bound parameters
+        chunk = listed[start : start + 500]
+        marks = ", ".join("?" for _ in chunk)
+        found.update(
+            (int(row[0]), str(row[1]))
+            for row in store.conn.execute(f"SELECT id, run_uuid FROM runs WHERE id IN ({marks})", chunk)
+        )
+    return found
+
+
+def lab_calibration_history(
+    server: Store | None,
+    journal: Store,
+    *,
+    device: str | None = None,
+    sensor: str | None = None,
+    quantity: str | None = None,
+    period: Period | None = None,
+) -> list[CalibrationEntry]:
+    """The calibrations of the lab's ``server`` and those the station's ``journal`` holds that the
+    server has not got yet (``held``), each once (the module's text); without the server (None), the
+    journal's, those it holds marked."""
+
+    def history(store: Store) -> list[CalibrationEntry]:
+        return calibration_history(store, device=device, sensor=sensor, quantity=quantity, period=period or Period())
+
+    held = held_calibrations(journal)
+    own = [
+        dataclasses.replace(entry, held=(entry.run_id, entry.sensor, entry.quantity) in held)
+        for entry in history(journal)
+    ]
+    if server is None:
+        return own
+    lab = history(server)
+    held_own = [entry for entry in own if entry.held]
+    if not held_own:
+        return lab
+    on_server_uuids = _uuids(server, {entry.run_id for entry in lab})
+    on_server = {(on_server_uuids[e.run_id], e.sensor, e.quantity) for e in lab}
+    journal_uuids = _uuids(journal, {entry.run_id for entry in held_own})
+    extra = [e for e in held_own if (journal_uuids[e.run_id], e.sensor, e.quantity) not in on_server]
+    return chained(lab + extra) if extra else lab

@@ -8,8 +8,9 @@ server cannot be reached. While the server answers it is the authority: every si
 request's credential is read there, and the copy is refreshed whenever it differs (a user added,
 removed, or a password changed) and on each new connection. While it does not, the copy answers: an
 operator the station has seen signs in with the password the station last saw; a user the copy
-does not hold (added on the server since) cannot sign in until the server is back. The server is
-tried again at most every `SERVER_RETRY_S`, so a request does not wait for it each time.
+does not hold (added on the server since) cannot sign in until the server is back. While the
+station's forwarder finds the server unreachable (it tries every few seconds) the accounts do not
+try it, and after a failure of their own not for `SERVER_RETRY_S`: a request does not wait for it.
 
 Who did what (``console_actions``, ``step_users``) is written to the station's journal as records
 forwarded to the server with the run's steps (`app.storage.journal.Journaling`).
@@ -51,7 +52,7 @@ NAME = re.compile(r"^[\w.\-]{1,64}$")
 MIN_PASSWORD = 8
 SCRYPT_N, SCRYPT_R, SCRYPT_P = 2**14, 8, 1
 ACTIONS = ("start", "resume", "answer", "refused", "pause", "abort")
-SERVER_RETRY_S = 10.0
+SERVER_RETRY_S = 30.0
 """While the lab server cannot be reached, how often the accounts try it again."""
 USER_COLUMNS = ("name", "password_hash", "created", "password_set")
 
@@ -180,6 +181,11 @@ class Accounts:
         (tried again after `SERVER_RETRY_S`); a new connection refreshes the journal's copy."""
         if self.conn is not None:
             return self.conn
+        assert self.journaling is not None
+        held = self.journaling.forwarder.held_because
+        if held is not None:  # the forwarder, trying every few seconds, finds the server when it is back
+            self.offline = held
+            return None
         if time.monotonic() < self._retry_at:
             return None
         try:
@@ -187,6 +193,7 @@ class Accounts:
             self._refresh_copy()
         except (StorageError, ServerError) as error:
             self._lost(str(error))
+            self.journaling.forwarder.kick()
             return None
         self.offline = None
         return self.conn

@@ -36,6 +36,10 @@ from app.web.throttle import SignInThrottle
 from drivers import texts
 
 
+class HeldLocally(NpoError):
+    """The station's run is not all on the lab's server yet: its protocol is provisional, from the journal."""
+
+
 @dataclass
 class Console:
     """What `npo serve` configured, and what the routers share (``request.app.state.console``)."""
@@ -239,7 +243,8 @@ class Console:
 
     def protocol_of(self, run_id: int, lang: str, *, lab: bool = False) -> tuple[Path | str, int]:
         """Where the protocol of a run is issued and read, and the run's id there: the server's, of
-        the station's run once the server holds every record of it and its stages (`app.web.lab`)."""
+        the station's run once the server holds every record of it and its stages (`app.web.lab`);
+        `HeldLocally` before."""
         if lab or not self.lab.journaled:
             return self.lab.server, run_id
         with Store(self.lab.records) as store:
@@ -247,7 +252,7 @@ class Console:
         held = self.lab.held_of(runs)
         on_server = self.lab.on_server(run_id)
         if held or on_server is None:
-            raise NpoError(i18n.text("lab.run_held", lang, run_id=run_id, count=held))
+            raise HeldLocally(i18n.text("lab.run_held", lang, run_id=run_id, count=held))
         return self.lab.server, on_server
 
     def live_of(self, run_id: int) -> dict[str, Any] | None:

@@ -22,6 +22,12 @@ TEXTS: dict[str, dict[str, str]] = {
     "signin.password": {"ru": "Пароль", "en": "Password"},
     "signin.submit": {"ru": "Войти", "en": "Sign in"},
     "signin.bad": {"ru": "Неверное имя или пароль", "en": "Wrong name or password"},
+    "signin.offline": {
+        "ru": "Сервер результатов недоступен: входят пользователи, которых эта станция уже знает, с паролем, "
+        "который она видела последним. Новый пользователь войдёт, когда сервер вернётся.",
+        "en": "The results server cannot be reached: the users this station knows sign in, with the password it "
+        "last saw. A user new to this station signs in once the server is back.",
+    },
     "signin.why": {
         "ru": "Пульт доступен не только с этого компьютера: войдите под своей учётной записью (npo users add ИМЯ).",
         "en": "The console listens beyond this computer: sign in with your account (npo users add NAME).",
@@ -233,6 +239,14 @@ TEXTS: dict[str, dict[str, str]] = {
         "en": "{designation} was issued unsigned: its HTML has no signature",
     },
     "protocol.draft_number": {"ru": "(не выпущен)", "en": "(not issued)"},
+    "protocol.provisional": {
+        "ru": "Предварительный, из журнала станции: выпускается с сервера результатов после синхронизации",
+        "en": "Provisional, from the station's journal: issued from the results server once synchronised",
+    },
+    "protocol.provisional_unsigned": {
+        "ru": "У предварительного протокола нет подписи: он подписывается при выпуске с сервера результатов.",
+        "en": "A provisional protocol has no signature: it is signed when issued from the results server.",
+    },
     "protocol.issued": {"ru": "Выпущен", "en": "Issued"},
     "protocol.preview": {"ru": "Предварительный просмотр", "en": "Preview"},
     "serve.cleartext": {

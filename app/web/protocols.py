@@ -22,7 +22,7 @@ from markupsafe import escape
 
 from app.errors import NpoError
 from app.reports import registry
-from app.reports.issuing import FORMATS, Issued, issue_protocols
+from app.reports.issuing import FORMATS, Issued, issue_protocols, provisional_protocol
 from app.reports.protocol import build
 from app.reports.registry import IssuedFile, ProtocolRecord
 from app.reports.render import render_html
@@ -100,6 +100,18 @@ def protocol_file(db_path: Path | str, run_id: int, lang: str, fmt: str) -> Prot
         if fmt != "html":
             raise NotIssued(i18n.text("protocol.issue_first", lang).format(run_id=run_id))
         return ProtocolFile(preview_html(store, run_id, lang), f"preview-run{run_id}.{lang}.html", False)
+
+
+def provisional_file(journal: Path, run_id: int, lang: str, fmt: str) -> ProtocolFile:
+    """The protocol of a station's run the lab's server does not hold whole yet, from its journal, marked
+    provisional as `npo report --journal` marks it (`app.reports.issuing.provisional_protocol`); it
+    has no signature."""
+    if fmt not in FORMATS:
+        raise NotIssued(i18n.text("protocol.provisional_unsigned", lang))
+    with Store(journal) as store:
+        _finished(store, run_id)
+        provisional = provisional_protocol(store, [run_id])
+        return ProtocolFile(provisional.render(lang, fmt), provisional.file_name(lang, fmt), False)
 
 
 def issue(db_path: Path | str, run_id: int, lang: str, signer: Signer | None, issued_by: str) -> Issued:

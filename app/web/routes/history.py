@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import datetime as dt
 from typing import Any
 
@@ -11,6 +12,7 @@ from fastapi.responses import Response
 from app.errors import NpoError
 from app.storage.connection import StorageError
 from app.storage.history import Period, calibration_history
+from app.storage.lab import lab_calibration_history
 from app.storage.store import Store
 from app.web.charts import trend_svg
 from app.web.console import console_of, lang_of
@@ -30,8 +32,9 @@ def history(
     station: str = "",
 ) -> Response:
     """A device's calibrations wherever they were made, each with its station (``station``: of that
-    station only; the drifts are still each against the device's previous calibration, wherever made);
-    while the lab server cannot be reached, those of the station's journal."""
+    station only; the drifts are still each against the device's previous calibration, wherever made),
+    with those the station's journal holds that the server has not got yet, marked; while the lab server
+    cannot be reached, those of the station's journal."""
     console = console_of(request)
     lab = console.lab
     error = None
@@ -44,31 +47,43 @@ def history(
         )
     except (NpoError, ValueError) as bad:
         error, period = str(bad), None
-    for source in (lab.server, lab.records) if lab.journaled else (lab.server,):
-        try:
-            with Store(source) as store:
-                devices = store.devices()
-                if period is not None:
-                    entries = calibration_history(
-                        store, device=device or None, sensor=sensor or None, quantity=quantity or None, period=period
-                    )
-            break
-        except StorageError as unreachable:
-            problem = str(unreachable)
-        except NpoError as bad:
-            error = str(bad)
-            break
-    on_server = source == lab.server
-    if problem and not lab.journaled:
-        error = problem
+    server_read = False
+    try:
+        with contextlib.ExitStack() as stack:
+            try:
+                server: Store | None = stack.enter_context(Store(lab.server))
+                server_read = True
+            except StorageError as unreachable:
+                if not lab.journaled:
+                    raise
+                problem, server = str(unreachable), None
+            journal = stack.enter_context(Store(lab.records)) if lab.journaled else None
+            devices = sorted({*(server.devices() if server else ()), *(journal.devices() if journal else ())})
+            if period is not None:
+                filters: dict[str, Any] = {
+                    "device": device or None,
+                    "sensor": sensor or None,
+                    "quantity": quantity or None,
+                    "period": period,
+                }
+                if journal is not None:
+                    entries = lab_calibration_history(server, journal, **filters)
+                else:
+                    assert server is not None
+                    entries = calibration_history(server, **filters)
+    except StorageError as unreachable:
+        error = str(unreachable)
+    except NpoError as bad:
+        error = str(bad)
     if station:
         entries = [e for e in entries if e.station_id == station]
-    links = {e.run_id: lab.link(e.run_id) if on_server else f"/runs/{e.run_id}" for e in entries}
+    shown = list(reversed(entries))
+    links = [f"/runs/{e.run_id}" if e.held or not server_read else lab.link(e.run_id) for e in shown]
     chart = trend_svg(entries, lang_of(request)) if sensor and quantity and entries else None
     return console.page(
         request,
         "history.html",
-        entries=list(reversed(entries)),
+        entries=shown,
         links=links,
         devices=devices,
         stations=lab.stations(),
@@ -76,7 +91,7 @@ def history(
         quantities=QUANTITIES,
         chart=chart,
         error=error,
-        lab_problem=problem if lab.journaled and not on_server else None,
+        lab_problem=problem,
         filters={
             "device": device,
             "sensor": sensor,

@@ -12,7 +12,7 @@ from starlette.concurrency import run_in_threadpool
 from app.errors import NpoError
 from app.storage.store import Store
 from app.web import protocols
-from app.web.console import actor_of, checked_form, console_of, lang_of, see_other
+from app.web.console import HeldLocally, actor_of, checked_form, console_of, lang_of, see_other
 
 router = APIRouter()
 MEDIA = {"html": "text/html; charset=utf-8", "pdf": "application/pdf", "html.p7s": "application/pkcs7-signature"}
@@ -31,9 +31,15 @@ def lab_protocol(request: Request, run_id: int, fmt: str, download: int = 0) -> 
 def _protocol(request: Request, run_id: int, fmt: str, download: int, *, lab: bool) -> Response:
     if fmt not in MEDIA:
         raise HTTPException(404, "a protocol is html or pdf, its signature html.p7s")
+    console = console_of(request)
     try:
-        db, on_server = console_of(request).protocol_of(run_id, lang_of(request), lab=lab)
-        found = protocols.protocol_file(db, on_server, lang_of(request), fmt)
+        try:
+            db, on_server = console.protocol_of(run_id, lang_of(request), lab=lab)
+        except HeldLocally:
+            assert console.lab.journal is not None
+            found = protocols.provisional_file(console.lab.journal, run_id, lang_of(request), fmt)
+        else:
+            found = protocols.protocol_file(db, on_server, lang_of(request), fmt)
     except NpoError as error:
         raise HTTPException(409, str(error)) from None
     disposition = "inline" if fmt == "html" and not download else "attachment"

@@ -58,6 +58,8 @@ def _run_page(request: Request, run_id: int, *, lab: bool) -> Response:
     active = console.manager.active
     parent_live = active is not None and info["parent_run_id"] == active.run_id
     live = snap is not None and not snap["finished"]
+    on_server = None if lab else console.lab.on_server(run_id)
+    held_here = 0 if lab else console.lab.held_of([run_id, *info["child_runs"]])
     return console.page(
         request,
         "run.html",
@@ -70,8 +72,9 @@ def _run_page(request: Request, run_id: int, *, lab: bool) -> Response:
         issued=_issued(console, run_id, lang_of(request), lab) if available(info) else None,
         resumable=not lab and info["status"] == "interrupted" and info["parent_run_id"] is None,
         base="/lab/runs" if lab else "/runs",
-        on_server=None if lab else console.lab.on_server(run_id),
-        held_here=0 if lab else console.lab.held_of([run_id, *info["child_runs"]]),
+        on_server=on_server,
+        held_here=held_here,
+        provisional=console.lab.journaled and not lab and (held_here > 0 or on_server is None),
     )
 
 
