@@ -588,9 +588,13 @@ class Forwarder:
 
     def _held(self, journal: Connection, why: str) -> None:
         if self.held_because is None:
+            held = Backlog(journal).count()
             self.report(
-                f"results held locally in {self.journal_path} ({Backlog(journal).count()} records), the server "
+                f"results held locally in {self.journal_path} ({held} records), the server "
                 f"cannot take them: {why}; the run goes on, and they are forwarded when the server returns"
+                if held
+                else f"the results server cannot be reached ({why}): results are held locally in "
+                f"{self.journal_path} until it returns"
             )
         self.held_because = why
 

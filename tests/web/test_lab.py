@@ -185,3 +185,109 @@ def test_a_console_writing_to_a_lab_server_needs_a_station_name(
     assert main(["serve", "--sim", "--db", url, "--port", "0"]) == 2
     assert "needs a name: station_id: in its station file, or --station-id NAME" in capsys.readouterr().err
     postgres.drop(url)
+
+
+PASSWORD = "correct horse"
+
+
+def sign_in(client: TestClient, name: str, password: str = PASSWORD) -> int:
+    """POST the login form; the status (303: signed in)."""
+    csrf = token(client.get("/login").text)
+    form = {"csrf_token": csrf, "name": name, "password": password, "next": "/start"}
+    return client.post("/login", data=form).status_code
+
+
+def answer(client: TestClient, csrf: str, run_id: int, key: str, kind: str, value: str) -> str:
+    qid = wait_question(client, run_id, key)
+    return client.post(
+        f"/runs/{run_id}/answer", data={"csrf_token": csrf, "question_id": str(qid), "kind": kind, "answer": value}
+    ).text
+
+
+def who_did_what(location: Path | str, run_id: int) -> tuple[list[tuple[object, ...]], list[tuple[object, ...]]]:
+    """The console's records of a run, as a database holds them: its actions, and who did each step."""
+    with Store(location) as store:
+        actions = store.conn.execute(
+            "SELECT path, user_name, signed_in, action, detail, at FROM console_actions WHERE run_id = ? ORDER BY id",
+            (run_id,),
+        ).fetchall()
+        users = store.conn.execute(
+            "SELECT s.path, s.attempt, u.user_name, u.signed_in, u.answers FROM step_users u "
+            "JOIN steps s ON s.id = u.step_id WHERE s.run_id = ? ORDER BY s.path, s.attempt, u.user_name",
+            (run_id,),
+        ).fetchall()
+    return [tuple(row) for row in actions], [tuple(row) for row in users]
+
+
+def test_a_console_started_with_the_server_down_signs_in_who_it_knows_and_forwards_its_answers(
+    postgres: Cluster, tmp_path: Path
+) -> None:
+    url = postgres.new_database()
+    journal = tmp_path / "bench-w.sqlite"
+    with Accounts(url) as accounts:
+        accounts.add_user("ivanova", PASSWORD)
+
+    def console() -> Console:
+        return Console(
+            url, station("bench-w"), require_sign_in=True, lang="en", procedures_dir=PROCEDURES, journal=journal
+        )
+
+    with TestClient(create_app(console()), base_url=BASE, follow_redirects=False) as client:
+        assert sign_in(client, "ivanova") == 303, "signed in on the server: the journal keeps a copy"
+    with Accounts(url) as accounts:
+        accounts.add_user("newcomer", PASSWORD)
+    postgres.stop("immediate")
+    try:
+        with TestClient(create_app(console()), base_url=BASE, follow_redirects=False) as client:
+            login = html.unescape(client.get("/login").text)
+            assert "The results server cannot be reached: the users this station knows sign in" in login
+            assert sign_in(client, "newcomer") == 401, "a user this station has never seen"
+            assert sign_in(client, "ivanova", "not the password") == 401
+            assert sign_in(client, "ivanova") == 303
+            csrf = token(client.get("/start").text)
+            started = client.post("/start", data=start_form(csrf))
+            assert started.headers["location"] == "/runs/1", started.text
+            answer(client, csrf, 1, "instruction.mount", "confirm", "y")
+            answer(client, csrf, 1, "entry.u", "number", "12")
+            wait_page(client, "/runs/1", lambda text: "above the upper limit" in text)
+            assert client.post("/runs/1/pause", data={"csrf_token": csrf}).status_code in (204, 303)
+            answer(client, csrf, 1, "engine.paused", "choice", "skip")
+            answer(client, csrf, 1, "engine.skip_reason", "text", "the probe is broken")
+            qid = wait_question(client, 1, "entry.angle")
+            form = {"csrf_token": csrf, "question_id": str(qid), "kind": "angle", "deg": "10", "min": "", "sec": ""}
+            client.post("/runs/1/answer", data=form)
+            page = html.unescape(wait_page(client, "/runs/1", lambda text: 'id="run-status"' in text))
+            assert 'data-status="failed"' in page, "the check of the skipped entry cannot pass"
+            held = re.search(r'data-held="(\d+)"', page)
+            assert held and f"Results are held locally in the station's journal ({held.group(1)} records)" in page
+            assert 'id="protocol-provisional"' in page and 'id="protocol-issue"' not in page
+            provisional = client.get("/runs/1/protocol.html")
+            assert provisional.status_code == 200 and "PROVISIONAL" in provisional.text
+            assert 'filename="provisional-bench-w-' in provisional.headers["content-disposition"]
+            pdf = client.get("/runs/1/protocol.pdf")
+            assert pdf.status_code == 200 and pdf.content[:5] == b"%PDF-"
+            assert client.get("/runs/1/protocol.html.p7s").status_code == 409, "a provisional protocol is unsigned"
+            client.get("/lang/ru?next=/runs/1")
+            assert "ПРЕДВАРИТЕЛЬНЫЙ" in client.get("/runs/1/protocol.html").text
+            assert "Предварительный, из журнала станции" in client.get("/runs/1").text
+            client.get("/lang/en?next=/runs/1")
+            postgres.restart()
+            page = wait_page(client, "/runs/1", lambda text: "On the results server: run" in text)
+            assert 'id="held-locally"' not in page and 'id="protocol-provisional"' not in page
+            issued = client.post("/runs/1/protocol/issue", data={"csrf_token": csrf})
+            assert issued.status_code == 303, issued.text
+    finally:
+        if not postgres.running:
+            postgres.restart()
+    on_server = int(re.search(r"On the results server: run (\d+)", page).group(1))  # type: ignore[union-attr]
+    with Store(url) as server:
+        record = registry.find(server, [on_server])
+        assert record is not None and record.number, "issued from the server's records"
+        assert {row["issued_by"] for row in server.conn.execute("SELECT issued_by FROM protocol_issues")} == {"ivanova"}
+    actions, users = who_did_what(journal, 1)
+    kinds = [(action[1], action[2], action[3]) for action in actions]
+    assert kinds.count(("ivanova", 1, "answer")) == 4 and ("ivanova", 1, "refused") in kinds, kinds
+    assert ("ivanova", 1, "pause") in kinds and kinds[0] == ("ivanova", 1, "start")
+    assert any("the probe is broken" in action[4] for action in actions)
+    assert who_did_what(url, on_server) == (actions, users), "every console record on the server, once"
+    postgres.drop(url)
