@@ -7,6 +7,7 @@ from __future__ import annotations
 import contextlib
 import inspect
 import re
+import sqlite3
 import threading
 import time
 from pathlib import Path
@@ -19,7 +20,7 @@ from app.cli.main import main
 from app.engine.events import RunEvent, StepStarted
 from app.reports import registry
 from app.storage.connection import connect
-from app.storage.journal import JOURNALED, Backlog, JournaledStore, forward
+from app.storage.journal import JOURNALED, Backlog, JournaledStore, forward, prepare_journal
 from app.storage.store import Calibration, Established, Measurement, RunInfo, StepRecord, Store
 
 
@@ -279,3 +280,55 @@ def test_a_batch_partly_applied_before_goes_through_once_in_order_each_row_on_it
     with Store(url) as server:
         receipts = server.conn.execute("SELECT COUNT(*) FROM journal_receipts WHERE run_uuid = ?", (run_uuid,))
         assert receipts.fetchone()[0] == 14
+
+
+JOURNAL_BEFORE_THE_CONSOLES_RECORDS = """
+CREATE TABLE journal (
+    seq        INTEGER PRIMARY KEY,
+    station_id TEXT NOT NULL,
+    run_uuid   TEXT NOT NULL,
+    run_seq    INTEGER NOT NULL,
+    operation  TEXT NOT NULL CHECK (operation IN ('create_run', 'claim_run', 'finish_run', 'interrupt_run', 'log',
+                                                  'record_step', 'restart_group')),
+    payload    TEXT NOT NULL,
+    at         TEXT NOT NULL,
+    local_id   INTEGER,
+    server_id  INTEGER,
+    forwarded  TEXT,
+    UNIQUE (station_id, run_uuid, run_seq)
+);
+CREATE INDEX journal_held ON journal (forwarded, seq);
+CREATE INDEX journal_local ON journal (operation, local_id);
+"""
+"""The journal's table as the first lab release made it."""
+
+
+def test_a_journal_made_before_the_consoles_records_is_remade_with_its_rows_in_order(tmp_path: Path) -> None:
+    conn = connect(tmp_path / "old.sqlite")
+    conn.executescript(JOURNAL_BEFORE_THE_CONSOLES_RECORDS)
+    rows = [("bench", "uuid-1", n, "log", "{}", "2026-01-01T00:00:00", None) for n in (1, 2)]
+    conn.executemany(
+        "INSERT INTO journal (station_id, run_uuid, run_seq, operation, payload, at, local_id) "
+        "VALUES (?, ?, ?, ?, ?, ?, ?)",
+        rows,
+    )
+    with pytest.raises(sqlite3.IntegrityError):
+        conn.execute(
+            "INSERT INTO journal (station_id, run_uuid, run_seq, operation, payload, at) "
+            "VALUES ('bench', 'uuid-1', 3, 'console_action', '{}', '')"
+        )
+    prepare_journal(conn)
+    conn.execute(
+        "INSERT INTO journal (station_id, run_uuid, run_seq, operation, payload, at) "
+        "VALUES ('bench', 'uuid-1', 3, 'console_action', '{}', '')"
+    )
+    assert [tuple(r) for r in conn.execute("SELECT seq, run_seq, operation FROM journal ORDER BY seq")] == [
+        (1, 1, "log"),
+        (2, 2, "log"),
+        (3, 3, "console_action"),
+    ]
+    indexes = {
+        r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type = 'index' AND tbl_name = 'journal'")
+    }
+    assert {"journal_held", "journal_local"} <= indexes
+    conn.close()

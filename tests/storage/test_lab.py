@@ -1,7 +1,7 @@
 """One lab of journaled stations (issue 16): a device calibrated on one bench is found for stage 3 on
 another through the lab's server, the journal's own calibration is taken, and said so, when the server
-cannot be reached; `npo history --journal` reads the server, or the journal with a note; `npo report
---journal` writes a provisional protocol while the server is stopped, and issues it once it is back."""
+cannot be reached; `npo history --journal` reads the server with the calibrations the journal holds
+(marked, each once), or the journal with a note; `npo report --journal` writes a provisional protocol while the server is stopped, and issues it once it is back."""
 
 from __future__ import annotations
 
@@ -9,10 +9,12 @@ import json
 import re
 import subprocess
 from pathlib import Path
+from typing import Any
 
 import pytest
 from support.postgres import Cluster
 from support.sim_campaign import stage_run
+from web.test_lab import calibrate_in
 
 from app.calibration_chain import CalibrationRefused, recorded_values
 from app.cli.main import main
@@ -142,3 +144,41 @@ def test_without_the_server_a_journaled_station_writes_a_provisional_protocol_th
         (record,) = server.conn.execute("SELECT number, run_ids FROM protocols").fetchall()
         assert record[0] == number.group(0)
         assert record[1] == str(on_server(url, run_uuid))
+
+
+def test_the_history_shows_a_calibration_the_journal_holds_once_marked_then_once_from_the_server(
+    postgres: Cluster, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    url = postgres.new_database()
+    journal = tmp_path / "bench-h.sqlite"
+    with JournaledStore(tmp_path / "bench-g.sqlite", url, "bench-g") as elsewhere:
+        calibrate_in(elsewhere, "bench-g", 0.001)
+    postgres.stop("immediate")
+    try:
+        with JournaledStore(journal, url, "bench-h") as offline:
+            mine = calibrate_in(offline, "bench-h", 0.003)
+    finally:
+        postgres.restart()
+    history = ["history", "calibrations", "--format", "json", "--db", url, "--journal", str(journal)]
+
+    def shown() -> tuple[list[dict[str, Any]], str]:
+        assert main(history) == 0
+        captured = capsys.readouterr()
+        return json.loads(captured.out), captured.err
+
+    entries, said = shown()  # the server back, the journal not forwarded yet
+    assert [(e["station_id"], e["run_id"], e["held"]) for e in entries][1] == ("bench-h", mine, True)
+    assert [e["station_id"] for e in entries] == ["bench-g", "bench-h"]
+    assert entries[1]["previous"] == 0.001 and entries[1]["change"] == pytest.approx(0.002)
+    assert f"1 calibrations held in {journal} are not on the server yet" in said
+    assert main(["sync", "--journal", str(journal), "--db", url]) == 0
+    capsys.readouterr()
+    entries, said = shown()
+    with Store(journal) as kept:
+        forwarded = on_server(url, kept.run_row(mine)["run_uuid"])
+    assert [(e["station_id"], e["run_id"], e["held"]) for e in entries] == [
+        ("bench-g", entries[0]["run_id"], False),
+        ("bench-h", forwarded, False),
+    ], "once, from the server"
+    assert "held" not in said
+    postgres.drop(url)

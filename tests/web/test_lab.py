@@ -133,17 +133,22 @@ def test_a_console_run_goes_on_while_the_server_is_down_and_reaches_it_after(
 
 def calibrate(location: Path | str, station_id: str, value: float) -> int:
     """A run of ``station_id`` that recorded a calibration of the device SN-H's accelerometer X zero."""
-    procedure = load(PROCEDURES / "console_test.yaml")
     with Store(location) as store:
-        session = Session(store, Bench(station(station_id), ScriptedOperator([]), "en"))
-        run_id = session.start(procedure, "SN-H", "Petrova", {"points": [1]})
-        record = StepRecord(
-            state="passed",
-            measurements=[Measurement("zero", value=value, unit="V")],
-            calibrations=[Calibration("accel_x", "zero", value, "V", 1e-5, phase="after")],
-        )
-        store.record_step(run_id, "mount", "instruction", 1, "2026-01-01T00:00:00", record, "SN-H")
-        store.finish_run(run_id, "passed")
+        return calibrate_in(store, station_id, value)
+
+
+def calibrate_in(store: Store, station_id: str, value: float) -> int:
+    """`calibrate` written to ``store`` (a station's journal)."""
+    procedure = load(PROCEDURES / "console_test.yaml")
+    session = Session(store, Bench(station(station_id), ScriptedOperator([]), "en"))
+    run_id = session.start(procedure, "SN-H", "Petrova", {"points": [1]})
+    record = StepRecord(
+        state="passed",
+        measurements=[Measurement("zero", value=value, unit="V")],
+        calibrations=[Calibration("accel_x", "zero", value, "V", 1e-5, phase="after")],
+    )
+    store.record_step(run_id, "mount", "instruction", 1, "2026-01-01T00:00:00", record, "SN-H")
+    store.finish_run(run_id, "passed")
     return run_id
 
 

@@ -17,18 +17,26 @@ import sqlite3
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import httpx
 import psycopg
 import pytest
 from storage.test_journal import steps_of
+from support.engine_support import NO_INSTRUMENTS
 from support.postgres import Cluster
 from support.processes import descendants, kill_all, left_alive, simulators_under
 from web.serving import Server, start_server
+from web.test_browser import final_status, start_run
+from web.test_lab import PASSWORD, who_did_what
 
 from app.reports import registry
 from app.reports.runs import stage_run_ids
+from app.station import named, parse_station
+from app.storage.history import calibration_history
 from app.storage.store import Store
+from app.web.accounts import Accounts
+from app.web.console import Console
 
 STATIONS = {"bench-a": 3, "bench-b": 4}
 """Each station's id and its simulator's seed."""
@@ -182,4 +190,95 @@ def test_two_simulated_stations_run_two_campaigns_through_a_server_restart(postg
         assert len(uuids) == 4
         for run_uuid in uuids:
             assert steps_of(url, run_uuid) == steps_of(journal, run_uuid), f"{name}: every step on the server, once"
+    postgres.drop(url)
+
+
+def history_rows(page: Any, server: Server, device: str) -> list[tuple[str, bool]]:
+    """(sensor · quantity, held) of each row of the console's history of ``device``."""
+    page.goto(f"{server.url}/history?device={device}")
+    rows = page.locator("#history tbody tr")
+    return [
+        (
+            f"{rows.nth(i).locator('td').nth(2).inner_text()} · {rows.nth(i).locator('td').nth(3).inner_text()}",
+            "held" in (rows.nth(i).get_attribute("class") or ""),
+        )
+        for i in range(rows.count())
+    ]
+
+
+@pytest.mark.slow
+def test_a_station_console_started_with_the_server_down_runs_stage_1_and_catches_up(
+    postgres: Cluster, tmp_path: Path, page: Any
+) -> None:
+    url = postgres.new_database()
+    journal = tmp_path / "npo-journal-bench-c.sqlite"
+    with Accounts(url) as accounts:
+        accounts.add_user("petrova", PASSWORD)
+    earlier = Console(url, named(parse_station(NO_INSTRUMENTS, "bench-c.yaml"), "bench-c"), True, journal=journal)
+    earlier.manager.shutdown()  # a session of the console while the server answered: its accounts copied
+    postgres.stop("immediate")
+    server: Server | None = None
+    started: list[int] = []
+    try:
+        server = start_server(
+            url,  # type: ignore[arg-type]
+            "--sim",
+            "--operator-sim",
+            "--lang",
+            "en",
+            "--require-sign-in",
+            "--station-id",
+            "bench-c",
+            "--journal",
+            str(journal),
+        )
+        started = descendants(server.process.pid)
+        page.goto(f"{server.url}/start")
+        page.wait_for_selector("#accounts-offline")
+        page.fill("input[name=name]", "petrova")
+        page.fill("input[name=password]", PASSWORD)
+        page.click("button[type=submit]")
+        page.wait_for_url(re.compile(r"/start$"))
+        run_id = start_run(page, server, "stage1_calibration", "SN-C", None)
+        assert final_status(page, 120_000) == "passed"
+        held = int(page.get_attribute("#held-locally", "data-held") or 0)
+        assert held > 0 and f"Results are held locally in the station's journal ({held} records)" in page.inner_text(
+            "#held-locally"
+        )
+        assert page.locator("#protocol-provisional").count() == 1 and page.locator("#protocol-issue").count() == 0
+        page.goto(f"{server.url}/runs/{run_id}/protocol.html")
+        assert "PROVISIONAL" in page.content()
+        before = history_rows(page, server, "SN-C")
+        assert before and all(row_held for _, row_held in before), before
+        assert len(set(before)) == len(before), "each calibration once"
+
+        postgres.restart()
+        wait(
+            "the backlog forwarded",
+            lambda: journal_query(journal, "SELECT COUNT(*) FROM journal WHERE forwarded IS NULL") == 0,
+        )
+        page.goto(f"{server.url}/runs/{run_id}")
+        page.wait_for_selector("#run-place")
+        assert page.locator("#held-locally").count() == 0 and page.locator("#protocol-provisional").count() == 0
+        page.click("#protocol-issue")
+        page.wait_for_selector("#protocol-designation")
+        after = history_rows(page, server, "SN-C")
+        assert sorted(name for name, _ in after) == sorted(name for name, _ in before), "once, not twice"
+        assert not any(row_held for _, row_held in after)
+    finally:
+        if not postgres.running:
+            postgres.restart()
+        if server is not None:
+            assert server.stop() == 0, "".join(server.output)
+        left = left_alive(started)
+        kill_all(started)
+    assert not left, "the console or its simulator was left running"
+    with Store(journal) as kept:
+        run_uuid = kept.run_row(run_id)["run_uuid"]
+    with Store(url) as lab:
+        on_server = int(lab.conn.execute("SELECT id FROM runs WHERE run_uuid = ?", (run_uuid,)).fetchone()[0])
+        assert registry.find(lab, [on_server]) is not None, "the protocol issued from the server's records"
+        assert len(calibration_history(lab, device="SN-C")) == len(before)
+    assert steps_of(url, run_uuid) == steps_of(journal, run_uuid)
+    assert who_did_what(url, on_server) == who_did_what(journal, run_id), "who did what, on the server once"
     postgres.drop(url)
