@@ -185,6 +185,7 @@ class Accounts:
         held = self.journaling.forwarder.held_because
         if held is not None:  # the forwarder, trying every few seconds, finds the server when it is back
             self.offline = held
+            self._retry_at = 0.0
             return None
         if time.monotonic() < self._retry_at:
             return None
@@ -224,6 +225,8 @@ class Accounts:
             if conn is not None:
                 try:
                     rows = conn.execute(sql, tuple(args)).fetchall()
+                    if self.journaling is not None and name is not None:
+                        self._keep_copy(name)
                 except ServerError as error:
                     if self.journaling is None:
                         if not self._reconnect():
@@ -231,8 +234,6 @@ class Accounts:
                         return self._users().execute(sql, tuple(args)).fetchall()
                     self._lost(str(error))
                 else:
-                    if self.journaling is not None and name is not None:
-                        self._keep_copy(name)
                     return rows
             return self.records.execute(sql, tuple(args)).fetchall()
 

@@ -22,6 +22,7 @@ from app.procedures.loader import load
 from app.reports import registry
 from app.session import Bench, Session
 from app.station import Station, named, parse_station
+from app.storage.journal import Journaling, station_forwarder
 from app.storage.store import Calibration, Measurement, StepRecord, Store
 from app.web.accounts import Accounts
 from app.web.console import Console
@@ -295,4 +296,34 @@ def test_a_console_started_with_the_server_down_signs_in_who_it_knows_and_forwar
     assert ("ivanova", 1, "pause") in kinds and kinds[0] == ("ivanova", 1, "start")
     assert any("the probe is broken" in action[4] for action in actions)
     assert who_did_what(url, on_server) == (actions, users), "every console record on the server, once"
+    postgres.drop(url)
+
+
+def test_the_journals_copy_of_the_accounts_follows_the_server_and_answers_without_it(
+    postgres: Cluster, tmp_path: Path
+) -> None:
+    url = postgres.new_database()
+    journal = tmp_path / "bench-k.sqlite"
+    with Accounts(url) as on_server:
+        on_server.add_user("ivanova", PASSWORD)
+        on_server.add_user("sidorov", PASSWORD)
+    forwarder = station_forwarder(journal, url)
+    try:
+        with Accounts(url, journal, Journaling("bench-k", forwarder)) as station_accounts:
+            assert station_accounts.verify("ivanova", PASSWORD) == "ivanova"
+            with Accounts(url) as on_server:
+                on_server.set_password("ivanova", "a new password")
+                on_server.remove_user("sidorov")
+            assert station_accounts.verify("ivanova", "a new password") == "ivanova", "the server is the authority"
+            assert station_accounts.credential("sidorov") is None
+            postgres.stop("immediate")
+            try:
+                assert station_accounts.verify("ivanova", PASSWORD) is None, "the old password no longer"
+                assert station_accounts.verify("ivanova", "a new password") == "ivanova", "from the copy"
+                assert station_accounts.offline is not None
+                assert station_accounts.verify("sidorov", PASSWORD) is None, "removed on the server: gone from the copy"
+            finally:
+                postgres.restart()
+    finally:
+        forwarder.close()
     postgres.drop(url)
