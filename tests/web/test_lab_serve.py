@@ -206,7 +206,6 @@ def history_rows(page: Any, server: Server, device: str) -> list[tuple[str, bool
     ]
 
 
-@pytest.mark.slow
 def test_a_station_console_started_with_the_server_down_runs_stage_1_and_catches_up(
     postgres: Cluster, tmp_path: Path, page: Any
 ) -> None:
