@@ -35,17 +35,18 @@ fresh simulator: untrimmed, the accelerometer zeros alone put Θ and Φ off by a
 
 Two clocks:
 
-* the wall clock (``time_scale``): simulated time runs ``time_scale`` times real time (1000 by default:
+* the wall clock (``time_scale``): simulated time runs ``time_scale`` times real time (1000 is usual:
   a series of 2 turns each way at 6 °/s, 240 s simulated, takes about 0.3 s). The model itself
   sustains well over 10 000× (it samples the comparator in vectorised chunks); what a series costs in
   real time is then the drive driver's polling and settling, not the model. What the instruments
   read depends on when the requests come, so on the machine's scheduling;
-* the stepped clock (``request_step_s``, with ``time_scale=None``): simulated time stands still
+* the stepped clock (``request_step_s``, the default): simulated time stands still
   between requests, and each request to the bench (a Modbus request to the platform or SA1, a line
   to a voltmeter, a look at a reply a voltmeter holds) moves it on by ``request_step_s`` before it is
   served; sim-control's requests take none. Simulated time is then a function of the requests alone,
   and so are the readings: one seed and one sequence of requests give the same results on every run
-  (`npo sim`'s default, so `npo demo` and `npo run --sim` repeat). The default step, 50 s, is what
+  (`npo sim`'s default, so `npo demo` and `npo run --sim` repeat, and the tests' benches are
+  on it: what they read does not depend on the machine's load). The default step, 50 s, is what
   the drive driver's 50 ms poll cycle is at 1000×: a series takes as many requests as on the wall
   clock. The drive stops at its target travel at its exact simulated instant and the voltmeters take
   their readings on the sampling output's pulses, so neither depends on the step; a reading paired
@@ -117,17 +118,18 @@ class SimulatedBench:
     """The simulator's servers, started and stopped together, and the station file for them.
 
     ``modbus_port`` 0 (the default) and ``voltmeter_ports`` 0 ask the system for free ports.
-    ``modbus`` and ``voltmeters`` choose the links (module doc). ``request_step_s`` puts the bench on
-    the stepped clock (module doc; ``time_scale`` is then ignored, the model's clock being the
-    requests). A ``model`` given replaces `default_model` (then ``seed``, ``time_scale``,
-    ``latitude_deg`` are its own; on the stepped clock it must have no time scale).
+    ``modbus`` and ``voltmeters`` choose the links (module doc). The bench is on the stepped clock of
+    ``request_step_s`` a request (module doc) unless a ``time_scale`` — given, or that of the ``model``
+    given — puts it on the wall clock; with neither a time scale nor a step its time stands still (unit
+    tests that move the model themselves). A ``model`` given replaces `default_model` (then ``seed``,
+    ``time_scale``, ``latitude_deg`` are its own).
     """
 
     def __init__(
         self,
         seed: int = 0,
         *,
-        time_scale: float | None = DEFAULT_TIME_SCALE,
+        time_scale: float | None = None,
         latitude_deg: float = DEFAULT_LATITUDE_DEG,
         host: str = "127.0.0.1",
         modbus_port: int = 0,
@@ -139,19 +141,18 @@ class SimulatedBench:
         model: DeviceModel | None = None,
         trigger_latency_s: float = DEFAULT_LATENCY_S,
         voltmeter_memory: int = MEMORY_READINGS,
-        request_step_s: float | None = None,
+        request_step_s: float | None = DEFAULT_REQUEST_STEP_S,
     ) -> None:
         if request_step_s is not None and not (math.isfinite(request_step_s) and request_step_s > 0):
             raise ValueError(f"the stepped clock's step is a positive number of seconds, not {request_step_s!r}")
-        if request_step_s is not None and model is not None and model.time_scale is not None:
-            raise ValueError("a model on the stepped clock has no time scale: its time is the requests'")
+        if time_scale is not None or (model is not None and model.time_scale is not None):
+            request_step_s = None
         if voltmeters not in VOLTMETER_LINKS:
             raise ValueError(f"voltmeters are on {', '.join(VOLTMETER_LINKS)}, not {voltmeters!r}")
         if modbus not in MODBUS_LINKS:
             raise ValueError(f"Modbus is on {' or '.join(MODBUS_LINKS)}, not {modbus!r}")
         if model is None:
-            scale = None if request_step_s is not None else time_scale
-            model = default_model(seed, time_scale=scale, latitude_deg=latitude_deg)
+            model = default_model(seed, time_scale=time_scale, latitude_deg=latitude_deg)
         self.model = model
         self.request_step_s = request_step_s
         self._on_request: Callable[[], None] | None = self._step_clock if request_step_s is not None else None

@@ -5,6 +5,7 @@ twice, the database intact, no simulator left behind, and each killed run interr
 
 from __future__ import annotations
 
+import itertools
 import json
 import random
 import signal
@@ -37,10 +38,11 @@ POSITIONS: dict[str, Any] = {
 }
 NO_STAGE1 = "a test of kills and resumes, not of the device: stage 3 on the nominal scales"
 STEP_S = 10.0
-"""The simulator's stepped clock with a step shorter than its default: at 50 s a request a series takes
-milliseconds and the kills, timed by the steps recorded, would seldom land inside a stage-2 condition or a
-stage-3 position; at 10 s it takes about as long as on the wall clock at 1000×, and what the runs read
-still does not depend on the machine's load (on the wall clock a loaded machine put Θ 0.6° off)."""
+"""The simulator's stepped clock with a step shorter than its default: the drive's driver polls every
+50 ms, so at 50 s a request a series is a few polls and the kills, timed by the steps recorded, would
+seldom land inside a stage-2 condition or a stage-3 position; at 10 s a series is about half a second.
+What the runs read does not depend on the machine's load (on the wall clock a loaded machine put Θ 0.6°
+off)."""
 CLOCK = ["--step", repr(STEP_S)]
 AGREE_DEG = 0.25
 """Two runs of one seed differ by the stand's setting errors (uniform within the verniers' ±3′ for Ψ,
@@ -123,6 +125,28 @@ def kill_and_resume(
     return made, simulators
 
 
+def kill_points(reference: Path) -> dict[int, list[int]]:
+    """Per run, the counts of steps recorded (over the whole database, in order) after which a kill lands
+    inside a loop's iteration, the step just recorded and the next being of one iteration; for a run
+    without loops (stage 1), every count inside it. Taken from the uninterrupted run, so that they follow
+    the procedures as they are."""
+    with sqlite3.connect(reference) as conn:
+        steps = conn.execute(
+            "SELECT run_id, path FROM steps WHERE superseded_by IS NULL "
+            "AND state IN ('passed', 'failed', 'skipped') ORDER BY id"
+        ).fetchall()
+    inside: dict[int, list[int]] = {}
+    anywhere: dict[int, list[int]] = {}
+    for count, ((run_id, path), (next_run_id, next_path)) in enumerate(itertools.pairwise(steps), start=1):
+        if run_id != next_run_id:
+            continue
+        anywhere.setdefault(run_id, []).append(count)
+        iteration = path.rpartition(".")[0]
+        if "[" in iteration and next_path.rpartition(".")[0] == iteration:
+            inside.setdefault(run_id, []).append(count)
+    return {run_id: inside.get(run_id, counts) for run_id, counts in anywhere.items()}
+
+
 def check_records(db: Path) -> None:
     """Intact, every run passed, each step counted once, superseded attempts only in restarted groups."""
     with sqlite3.connect(db) as conn:
@@ -203,7 +227,7 @@ def test_stage3_killed_six_times_gives_the_uninterrupted_answer(tmp_path: Path) 
         [*run, "--db", str(db)],
         [NPO, "resume", "1", *bench, "--db", str(db)],
         db,
-        rng.sample(range(2, 1 + 8 * 12), 10),
+        rng.sample(kill_points(reference)[1], 10),
         6,
         rng,
     )
@@ -223,12 +247,13 @@ def test_a_campaign_killed_in_every_stage_gives_the_uninterrupted_answer(tmp_pat
     uninterrupted(tmp_path / "campaign.yaml", {}, reference)
     bench = ["--sim", "--operator-sim", "--seed", str(SEED), "--quiet", *CLOCK]
     run = [NPO, "run", str(tmp_path / "campaign.yaml"), "--device", "SN-32", "--operator", "Simulated", *bench]
-    # counted: stage 1's 62 steps and the campaign's step, stage 2's 7, 2 conditions of 5 (71-80) and 2,
-    # the campaign's step, stage 3's 1 and 2 positions of 12 (85-108): kills in each stage
     rng = random.Random(7)
-    points = rng.sample(range(2, 63), 3) + rng.sample(range(68, 81), 4) + rng.sample(range(85, 108), 4)
+    inside = kill_points(reference)
+    with Store(reference) as store:
+        stage1, stage2, stage3 = store.child_runs(1)
+    points = rng.sample(inside[stage1], 2) + rng.sample(inside[stage2], 3) + rng.sample(inside[stage3], 3)
     made, simulators = kill_and_resume(
-        [*run, "--db", str(db)], [NPO, "resume", "1", *bench, "--db", str(db)], db, points, 8, rng
+        [*run, "--db", str(db)], [NPO, "resume", "1", *bench, "--db", str(db)], db, points, len(points), rng
     )
     assert made >= 6
     assert not left_alive(simulators), "a simulator outlived its run"

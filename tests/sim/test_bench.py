@@ -25,7 +25,7 @@ from app.station import load_station, open_instruments
 from drivers.errors import DriverError
 from drivers.modbus_platform import ModbusPlatform
 from drivers.scpi_dmm import ScpiDmm
-from drivers.sim.bench import SimulatedBench, default_model
+from drivers.sim.bench import DEFAULT_REQUEST_STEP_S, SimulatedBench, default_model
 from drivers.sim.control import SimControl
 from drivers.sim.sensors import KNOBS
 from drivers.vocabulary import INSTRUMENTS
@@ -165,12 +165,15 @@ def test_on_the_stepped_clock_a_seed_repeats_its_series_trip_for_trip() -> None:
     assert stepped_series(6)[0] != trips, "another seed, other noise"
 
 
-def test_the_stepped_clock_takes_a_positive_step_and_a_model_without_a_time_scale() -> None:
+def test_the_stepped_clock_is_the_default_takes_a_positive_step_and_gives_way_to_a_time_scale() -> None:
     for step_s in (0.0, -1.0, math.inf, math.nan):
         with pytest.raises(ValueError, match="step"):
             SimulatedBench(request_step_s=step_s)
-    with pytest.raises(ValueError, match="time scale"):
-        SimulatedBench(model=default_model(time_scale=1000.0), request_step_s=50.0)
+    assert SimulatedBench().clock == f"stepped clock, {DEFAULT_REQUEST_STEP_S:g} s a request"
+    assert SimulatedBench(time_scale=500.0).clock == "time scale 500×"
+    assert SimulatedBench(model=default_model(time_scale=1000.0)).clock == "time scale 1000×"
+    frozen = SimulatedBench(request_step_s=None)  # time stands still: unit tests move the model
+    assert frozen.model.time_scale is None and frozen.request_step_s is None
 
 
 def test_defects_give_stage_1_work_and_trimmed_starts_at_target() -> None:

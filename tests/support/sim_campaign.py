@@ -25,7 +25,7 @@ from app.procedures.shipped import procedure_path
 from app.session import Bench, Session
 from app.station import load_station
 from app.storage.store import Store
-from drivers.sim.bench import DEFAULT_REQUEST_STEP_S, SimulatedBench
+from drivers.sim.bench import SimulatedBench
 from drivers.sim.modbus_server import FaultPlan
 
 DEVICE = "НПО-017"
@@ -130,9 +130,7 @@ def stage_run(
     """One shipped procedure run on a simulator of its own, as `npo run NAME --sim --operator-sim`
     (stage 3 with no stage 1 before it needs ``calibration_override``, its reason)."""
     procedure = load(procedure_path(name))
-    with SimulatedBench(
-        seed=seed, trimmed="trims" not in procedure.instruments, request_step_s=DEFAULT_REQUEST_STEP_S
-    ) as simulator:
+    with SimulatedBench(seed=seed, trimmed="trims" not in procedure.instruments) as simulator:
         station_file = folder / f"station-{seed}.yaml"
         station_file.write_text(station_text(simulator), encoding="utf-8")
         bench = Bench(load_station(station_file), simulator.simulated_operator(), "ru")
@@ -153,7 +151,7 @@ def build(folder: Path) -> Campaign:
     (folder / "campaign.yaml").write_text(text, encoding="utf-8")
     procedure = load(folder / "campaign.yaml")
     db = folder / "npo.sqlite"
-    with SimulatedBench(seed=SEED, request_step_s=DEFAULT_REQUEST_STEP_S) as simulator, Store(db) as store:
+    with SimulatedBench(seed=SEED) as simulator, Store(db) as store:
         station_file = folder / "station.yaml"
         station_file.write_text(station_text(simulator), encoding="utf-8")
         operator = Deciding(
