@@ -20,6 +20,8 @@ import yaml
 
 from app.errors import NpoError
 from app.maths import earth
+from app.maths.error_budgets import StationInputs
+from app.maths.uncertainty import STAND_VERNIER_ARCMIN
 from app.procedures import decision
 from app.procedures import fields as f
 from app.procedures.model import Where
@@ -134,6 +136,29 @@ DRIVERS: dict[str, DriverSpec] = {
 ACCURACY_FIELDS = {name: f"{name}_u_deg" for name in ("gyrocompass", "quadrant", "dividing_head")}
 """The hand-read instruments whose station entry may state an ``accuracy_arcsec``, and the field of
 ``$accuracy`` (a procedure's reference) that gives the standard uncertainty of their reading."""
+
+
+def budget_inputs(station: Station | None) -> StationInputs:
+    """The type-B figures of the budgets (`app.maths.error_budgets`) the station file states, with
+    the method's defaults where it states none: the gyrocompass's accuracy and how its certificate
+    states it, the stand's vernier resolutions, the dividing head's accuracy."""
+    gyro = stand = head = None
+    if station is not None:
+        gyro = station.instruments.get("gyrocompass")
+        stand = station.instruments.get("stand")
+        head = station.instruments.get("dividing_head")
+    accuracy = gyro.options.get("accuracy_arcsec") if gyro is not None else None
+    psi = stand.options.get("psi_resolution_arcmin") if stand is not None else None
+    tilt = stand.options.get("tilt_resolution_arcmin") if stand is not None else None
+    distribution = gyro.options.get("accuracy_distribution") if gyro is not None else None
+    horizontal = head.options.get("accuracy_arcsec") if head is not None else None
+    return StationInputs(
+        None if accuracy is None else float(accuracy),
+        STAND_VERNIER_ARCMIN["psi"] if psi is None else float(psi),
+        STAND_VERNIER_ARCMIN["theta"] if tilt is None else float(tilt),
+        gyro_distribution="normal" if distribution == "normal" else "rectangular",
+        horizontal_arcsec=None if horizontal is None else float(horizontal),
+    )
 
 
 def accuracy_u_deg(station: Station) -> dict[str, float]:

@@ -13,7 +13,7 @@ from app.errors import NpoError
 from app.maths.uncertainty import coverage_factor
 from app.procedures.loader import load
 from app.reports import registry
-from app.reports.budgets import StationInputs, stage2_mean_budget, stage2_series_budget
+from app.reports.budgets import StationInputs, budget_inputs, stage2_mean_budget, stage2_series_budget
 from app.reports.runs import stage_run_ids
 from app.storage.store import Store
 from drivers.operator import ScriptedOperator
@@ -47,14 +47,14 @@ def test_the_gyrocompass_enters_as_its_certificate_states_it(tmp_path) -> None:
         "  gyrocompass: {driver: manual_gyrocompass, accuracy_arcsec: 10, accuracy_distribution: normal}\n",
         encoding="utf-8",
     )
-    inputs = StationInputs.of(load_station(station))
+    inputs = budget_inputs(load_station(station))
     assert inputs.gyro_distribution == "normal"
     budget = stage2_series_budget(inputs, 0.01, 4)
     assert budget is not None
     row = budget.row("gyrocompass")
     assert (row.distribution, row.divisor, row.u) == ("normal", 1.0, pytest.approx(10.0 / 3600.0))
     assert budget.combined_u == pytest.approx(math.sqrt(0.01**2 + (10.0 / 3600.0) ** 2))
-    assert StationInputs.of(None).gyro_distribution == "rectangular"
+    assert budget_inputs(None).gyro_distribution == "rectangular"
 
 
 def test_stage2_mean_budget_by_hand() -> None:

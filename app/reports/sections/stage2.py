@@ -35,7 +35,7 @@ from app.maths.azimuth_separation import AxisTilt, AzimuthSeparation, separate
 from app.maths.uncertainty import Budget
 from app.procedures.decision import combined
 from app.procedures.model import Procedure
-from app.reports.budgets import StationInputs, largest, stage2_mean_budget, stage2_series_budget
+from app.reports.budgets import StationInputs, budget_inputs, largest, stage2_mean_budget, stage2_series_budget
 from app.reports.labels import Labels
 from app.reports.plots import decimal_comma, format_number
 from app.reports.runs import StageRun
@@ -342,7 +342,7 @@ def _separated(azimuths: list[Azimuth]) -> tuple[list[Azimuth], AzimuthSeparatio
 
 
 def stage2(run: StageRun) -> Stage2:
-    inputs = StationInputs.of(run.station)
+    inputs = budget_inputs(run.station)
     series: list[Series] = []
     members: dict[int, list[Series]] = {}
     scopes = run.loop_scopes(AZIMUTHS.path)

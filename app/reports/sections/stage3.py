@@ -28,6 +28,7 @@ from app.reports.budgets import (
     Reading,
     SeriesFigures,
     StationInputs,
+    budget_inputs,
     largest,
     pooled_noise,
     psi_evaluation,
@@ -317,7 +318,7 @@ def calibration_used(store: Store, run: StageRun) -> CalibrationUsed | None:
         uncertainties[name] = float(record["uncertainty"])
         dof[name] = stage1_dof(calibration_run, record["path"]) if calibration_run is not None else math.inf
     if calibration_run is not None:
-        horizontal = StationInputs.of(calibration_run.station).horizontal_arcsec
+        horizontal = budget_inputs(calibration_run.station).horizontal_arcsec
     return CalibrationUsed(
         int(run_id),
         row[0][:10] if row and row[0] else None,
@@ -330,7 +331,7 @@ def calibration_used(store: Store, run: StageRun) -> CalibrationUsed | None:
 
 
 def stage3(run: StageRun, calibration: CalibrationUsed | None = None) -> Stage3:
-    inputs = StationInputs.of(run.station)
+    inputs = budget_inputs(run.station)
     scopes = run.loop_scopes(POSITIONS.path)
     pooled = pooled_noise([_series_figures(run, scope) for scope in scopes])
     positions = [
