@@ -25,6 +25,7 @@ from app.procedures.loader import included, load
 from app.procedures.model import Procedure
 from app.procedures.nodes import ProcedureError
 from app.procedures.stand_limits import stand_limit_problems
+from app.reports.sections.stage3 import uncertainty_of
 from app.station import Instruments, Station, accuracy_u_deg, open_instruments
 from app.storage.store import IncludedProcedure, InstrumentInfo, RunInfo, Store
 from drivers.errors import DriverError
@@ -239,6 +240,9 @@ class Session:
             resumed=resumed,
             station_rule=self.bench.station.decision_rule,
             accuracy=accuracy_u_deg(self.bench.station),
+            uncertainty=uncertainty_of(
+                self.store, self.bench.station, row["calibration_run_id"], row["calibration_override"]
+            ),
         )
         return engine.run()
 

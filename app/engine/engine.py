@@ -67,11 +67,13 @@ class Engine:
         resumed: bool = False,
         station_rule: str | None = None,
         accuracy: Mapping[str, float] | None = None,
+        uncertainty: Mapping[str, float] | None = None,
     ) -> None:
         """``resumed``: the run (or the campaign it is a stage of) is resumed in a new process: before
         its first step, the state the next steps rely on is set again (`app.engine.resumption`).
         ``station_rule``: the station file's decision rule (`app.procedures.decision`); ``accuracy``: the
-        hand-read instruments' stated accuracy as standard uncertainties (`app.station.accuracy_u_deg`)."""
+        hand-read instruments' stated accuracy as standard uncertainties (`app.station.accuracy_u_deg`);
+        ``uncertainty``: the figures of the run's budgets (`app.maths.error_budgets.UNCERTAINTY_FIELDS`)."""
         self.procedure, self.store, self.run_id = procedure, store, run_id
         self.reestablish_pending = resumed
         self.instruments, self.operator, self.lang = instruments, operator, lang
@@ -79,7 +81,7 @@ class Engine:
         self.listener: Listener = listener or (lambda event: None)
         self.controls = controls or Controls()
         self.run_child = run_child
-        self.values = Values(parameters, site, calibration, accuracy)
+        self.values = Values(parameters, site, calibration, accuracy, uncertainty)
         self._listener_failed = False
         self.plan = expand(procedure, parameters)
         self.ctx = Context(

@@ -10,9 +10,10 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from app.maths import attitude, calibration, earth, reference
+from app.maths import attitude, calibration, earth, error_budgets, reference
 from app.maths.angles import angle_error_deg, wrap_360
 from app.maths.dus_signal import check_dus_signal
+from app.maths.uncertainty import Budget
 
 
 class Refused(ValueError):
@@ -36,6 +37,12 @@ class Function:
     """Output → the calibration quantity it records for the history (zero, scale)."""
     uncertainty: dict[str, str] = field(default_factory=dict)
     """Output → the output that holds its standard uncertainty."""
+    whole: frozenset[str] = frozenset()
+    """Inputs that take a step's every field (``series: $eps_n``: the series' u, pairs, …), a mapping."""
+    pools: tuple[str, str] | None = None
+    """(a whole input, ``condition`` or ``run``): the function also gets, as ``<input>_earlier``, what
+    that input's step produced in the earlier iterations of its loop — of the same condition (the loop's
+    variables but the repeat) or all of them."""
 
 
 def _gravity(lat_deg: float, height_m: float = 0.0, model: str = "seed") -> dict[str, Any]:
@@ -244,6 +251,84 @@ def _dus_head_settings(x_azimuth_deg: float, platform_deg: float, head_deg: floa
     }
 
 
+def _budget_figures(budget: Budget | None, angle: str = "") -> dict[str, Any]:
+    """A budget's u, k, ν_eff and U as a check takes them (``standard_uncertainty:``,
+    ``coverage_factor:``); None (not known) where there is no budget, ν_eff None where infinite."""
+    prefix = f"{angle}_" if angle else ""
+    if budget is None:
+        return {f"{prefix}u_deg": None, f"{prefix}k": None, f"{prefix}nu_eff": None, f"{prefix}expanded_u_deg": None}
+    return {
+        f"{prefix}u_deg": budget.combined_u,
+        f"{prefix}k": budget.k,
+        f"{prefix}nu_eff": budget.dof_eff if math.isfinite(budget.dof_eff) else None,
+        f"{prefix}expanded_u_deg": budget.expanded_u,
+    }
+
+
+def _stage2_error_budget(
+    series: Mapping[str, Any], uncertainty: Mapping[str, Any], series_earlier: list[Mapping[str, Any]]
+) -> dict[str, Any]:
+    """The budget of a stage-2 series' azimuth error as its protocol prints it
+    (`error_budgets.stage2_error_budget`), the εN noise pooled over the series of its condition so far."""
+    figures = error_budgets.SeriesFigures.of(series)
+    pooled = error_budgets.pooled_noise([*map(error_budgets.SeriesFigures.of, series_earlier), figures])
+    budget = error_budgets.stage2_error_budget(error_budgets.station_inputs(uncertainty), figures, pooled)
+    basis = next((row.name for row in budget.rows if row.name in error_budgets.EPS_N_BASES), None) if budget else None
+    return {**_budget_figures(budget), "eps_n_basis": basis}
+
+
+def _stage3_error_budgets(
+    series: Mapping[str, Any],
+    uncertainty: Mapping[str, Any],
+    series_earlier: list[Mapping[str, Any]],
+    u_x: Mapping[str, Any],
+    u_y: Mapping[str, Any],
+    theta_deg: float,
+    phi_deg: float,
+    lat_deg: float,
+    g_ms2: float,
+    scale_x_v_per_ms2: float,
+    scale_y_v_per_ms2: float,
+    zero_x_v: float = 0.0,
+    zero_y_v: float = 0.0,
+    axis_tilt_deg: float | None = None,
+) -> dict[str, Any]:
+    """The budgets of a stage-3 position's errors of Ψ, Θ and Φ as its protocol prints them
+    (`error_budgets.position_budgets`): Ψ's the GUM's linear one (the protocol checks it against the
+    Monte Carlo), the εN noise pooled over the run's series so far."""
+
+    def reading(fields: Mapping[str, Any]) -> error_budgets.Reading:
+        n = fields.get("n")
+        return error_budgets.Reading(float(fields[""]), fields.get("std"), int(n) if n else 1)
+
+    figures = error_budgets.SeriesFigures.of(series)
+    found = error_budgets.position_budgets(
+        error_budgets.station_inputs(uncertainty),
+        x=reading(u_x),
+        y=reading(u_y),
+        calibration_x=error_budgets.accelerometer(uncertainty, "x", zero_x_v, scale_x_v_per_ms2),
+        calibration_y=error_budgets.accelerometer(uncertainty, "y", zero_y_v, scale_y_v_per_ms2),
+        g_ms2=g_ms2,
+        theta_deg=theta_deg,
+        phi_deg=phi_deg,
+        eps_n_deg=float(series[""]),
+        lat_deg=lat_deg,
+        lat_half_width_deg=uncertainty.get("latitude_half_width_deg"),
+        axis_tilt_deg=axis_tilt_deg,
+        series=figures,
+        pooled=error_budgets.pooled_noise([*map(error_budgets.SeriesFigures.of, series_earlier), figures]),
+    )
+    return {
+        **_budget_figures(found.psi.budget if found.psi is not None else None, "psi"),
+        **_budget_figures(found.theta, "theta"),
+        **_budget_figures(found.phi, "phi"),
+    }
+
+
+def _figures(prefix: str = "") -> dict[str, str]:
+    return {f"{prefix}u_deg": "deg", f"{prefix}k": "", f"{prefix}nu_eff": "", f"{prefix}expanded_u_deg": "deg"}
+
+
 FUNCTIONS: dict[str, Function] = {
     f.name: f
     for f in (
@@ -317,6 +402,37 @@ FUNCTIONS: dict[str, Function] = {
             {"psi_deg": "deg", "gain": "", "projection": "", "measured_projection": "", "signal_ratio": ""},
             DUS_GUARD,
             together=DUS_GUARD,
+        ),
+        Function(
+            "stage2_error_budget",
+            _stage2_error_budget,
+            {"series": "", "uncertainty": ""},
+            {**_figures(), "eps_n_basis": ""},
+            whole=frozenset({"series", "uncertainty"}),
+            pools=("series", "condition"),
+        ),
+        Function(
+            "stage3_error_budgets",
+            _stage3_error_budgets,
+            {
+                "series": "",
+                "uncertainty": "",
+                "u_x": "V",
+                "u_y": "V",
+                "theta_deg": "deg",
+                "phi_deg": "deg",
+                "lat_deg": "deg",
+                "g_ms2": "m/s²",
+                "scale_x_v_per_ms2": "V/(m/s²)",
+                "scale_y_v_per_ms2": "V/(m/s²)",
+                "zero_x_v": "V",
+                "zero_y_v": "V",
+                "axis_tilt_deg": "deg",
+            },
+            {**_figures("psi_"), **_figures("theta_"), **_figures("phi_")},
+            frozenset({"zero_x_v", "zero_y_v", "axis_tilt_deg"}),
+            whole=frozenset({"series", "uncertainty", "u_x", "u_y"}),
+            pools=("series", "run"),
         ),
         Function("level_azimuth", _level_azimuth, {"eps_n_deg": "deg"}, {"psi_deg": "deg"}),
         Function("angle_error", _angle_error, {"computed_deg": "deg", "reference_deg": "deg"}, {"error_deg": "deg"}),

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping
 from typing import Any
 
@@ -10,6 +11,8 @@ from app.engine.plan import Occurrence
 from app.errors import NpoError
 from app.procedures.model import Ref
 from app.storage.store import Measurement
+
+_ITERATION = re.compile(r"\[\d+\]")
 
 
 class MissingValue(NpoError):
@@ -25,6 +28,7 @@ class Values:
         site: Mapping[str, float],
         calibration: Mapping[str, float] | None = None,
         accuracy: Mapping[str, float] | None = None,
+        uncertainty: Mapping[str, float] | None = None,
     ) -> None:
         self._scopes: dict[str, dict[str, dict[str, Any]]] = {
             "": {name: {"": value} for name, value in parameters.items()}
@@ -32,6 +36,7 @@ class Values:
         self._scopes[""]["site"] = dict(site)
         self._scopes[""]["calibration"] = dict(calibration or {})
         self._scopes[""]["accuracy"] = dict(accuracy or {})
+        self._scopes[""]["uncertainty"] = dict(uncertainty or {})
 
     def bind(self, occurrence: Occurrence) -> None:
         for loop in occurrence.loops:
@@ -48,6 +53,26 @@ class Values:
             if found is not None:
                 return found
         return None
+
+    def earlier(self, occurrence: Occurrence, name: str, same_condition: bool) -> list[dict[str, Any]]:
+        """What ``name`` produced in the earlier iterations of the occurrence's innermost loop, in the
+        order they ran (a resumed run restored them in that order); with ``same_condition`` only those
+        whose loop variables, but the repeat's number, are the occurrence's."""
+        if not occurrence.loops:
+            return []
+        current = occurrence.scopes[-1]
+        pattern = _ITERATION.sub("[]", current)
+        variables = [v for v in occurrence.loops[-1].bindings if v != "repeat"] if same_condition else []
+        own = self._scopes.get(current, {})
+        found = []
+        for scope, names in self._scopes.items():
+            if scope == current:
+                break
+            if _ITERATION.sub("[]", scope) != pattern or name not in names:
+                continue
+            if all(names.get(v, {}).get("") == own.get(v, {}).get("") for v in variables):
+                found.append(names[name])
+        return found
 
     def resolve(self, occurrence: Occurrence, value: Any) -> Any:
         if isinstance(value, Ref):

@@ -17,9 +17,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 from app.maths.angles import wrap_180
 from app.maths.attitude import AttitudeError
@@ -27,6 +27,7 @@ from app.maths.monte_carlo import Validation
 from app.maths.psi_uncertainty import PsiBudget, PsiInputs, PsiMonteCarlo, psi_budget, psi_monte_carlo, validate_psi
 from app.maths.uncertainty import (
     HP34401A_10V_1YEAR,
+    STAND_VERNIER_ARCMIN,
     Budget,
     Contribution,
     VoltmeterSpec,
@@ -54,6 +55,74 @@ class StationInputs:
     """How the gyrocompass's certificate states ``gyro_accuracy_arcsec`` (``accuracy_distribution``)."""
     horizontal_arcsec: float | None = None
     """The dividing head's accuracy: how well stage 1 set an axis horizontal for its zero."""
+
+
+CALIBRATED = ("accel_x_zero_v", "accel_x_scale_v_per_ms2", "accel_y_zero_v", "accel_y_scale_v_per_ms2")
+"""The ``$calibration`` fields whose standard uncertainties (and ν) a stage-3 budget carries."""
+UNCERTAINTY_FIELDS = frozenset(
+    {
+        "gyro_accuracy_arcsec",
+        "gyro_normal",
+        "psi_vernier_arcmin",
+        "tilt_vernier_arcmin",
+        "horizontal_arcsec",
+        "latitude_half_width_deg",
+        *(f"u_{name}" for name in CALIBRATED),
+        *(f"dof_{name}" for name in CALIBRATED),
+    }
+)
+"""``$uncertainty``, a run's figures for its budgets: the station's (`StationInputs`), the site's φ0
+half-width, and the standard uncertainty ``u_<field>`` and ν ``dof_<field>`` of each calibration value
+it converts with (absent: not known; ν absent: infinite)."""
+
+
+def uncertainty_values(
+    inputs: StationInputs,
+    lat_half_width_deg: float | None,
+    calibration_u: Mapping[str, float],
+    calibration_dof: Mapping[str, float],
+) -> dict[str, float]:
+    """``$uncertainty`` as a session gives it to a run (the figures that are known)."""
+    found: dict[str, float | None] = {
+        "gyro_accuracy_arcsec": inputs.gyro_accuracy_arcsec,
+        "gyro_normal": 1.0 if inputs.gyro_distribution == "normal" else 0.0,
+        "psi_vernier_arcmin": inputs.psi_vernier_arcmin,
+        "tilt_vernier_arcmin": inputs.tilt_vernier_arcmin,
+        "horizontal_arcsec": inputs.horizontal_arcsec,
+        "latitude_half_width_deg": lat_half_width_deg,
+    }
+    for name in CALIBRATED:
+        found[f"u_{name}"] = calibration_u.get(name)
+        dof = calibration_dof.get(name, math.inf)
+        found[f"dof_{name}"] = None if math.isinf(dof) else dof
+    return {name: float(value) for name, value in found.items() if value is not None}
+
+
+def station_inputs(values: Mapping[str, Any]) -> StationInputs:
+    """The inverse of `uncertainty_values`: the station's figures a run's budget step was given."""
+    gyro, horizontal = values.get("gyro_accuracy_arcsec"), values.get("horizontal_arcsec")
+    return StationInputs(
+        None if gyro is None else float(gyro),
+        float(values.get("psi_vernier_arcmin", STAND_VERNIER_ARCMIN["psi"])),
+        float(values.get("tilt_vernier_arcmin", STAND_VERNIER_ARCMIN["theta"])),
+        gyro_distribution="normal" if values.get("gyro_normal") else "rectangular",
+        horizontal_arcsec=None if horizontal is None else float(horizontal),
+    )
+
+
+def accelerometer(
+    values: Mapping[str, Any], axis: str, zero_v: float, scale_v_per_ms2: float
+) -> AccelerometerCalibration:
+    """An accelerometer's calibration as a run converted with it, with the uncertainties ``$uncertainty`` gives."""
+    zero_u, scale_u = values.get(f"u_accel_{axis}_zero_v"), values.get(f"u_accel_{axis}_scale_v_per_ms2")
+    dof = values.get(f"dof_accel_{axis}_scale_v_per_ms2")
+    return AccelerometerCalibration(
+        zero_v,
+        scale_v_per_ms2,
+        None if zero_u is None else float(zero_u),
+        None if scale_u is None else float(scale_u),
+        math.inf if dof is None else float(dof),
+    )
 
 
 @dataclass(frozen=True)
@@ -191,6 +260,26 @@ class SeriesFigures:
     harmonic_samples: int | None = None
     amplitude_v: float | None = None
 
+    @classmethod
+    def of(cls, fields: Mapping[str, Any]) -> SeriesFigures:
+        """From a series' fields as it produced them (``u_deg``, ``pairs``, …; absent: not given)."""
+
+        def number(name: str) -> float | None:
+            value = fields.get(name)
+            return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else None
+
+        pairs, readings = number("pairs"), number("harmonic_samples")
+        estimator = fields.get("estimator")
+        return cls(
+            u_deg=number("u_deg"),
+            pairs=int(pairs) if pairs else None,
+            std_deg=number("std_deg"),
+            estimator=estimator if isinstance(estimator, str) else None,
+            harmonic_u_deg=number("harmonic_u_deg"),
+            harmonic_samples=int(readings) if readings else None,
+            amplitude_v=number("amplitude_v"),
+        )
+
 
 EPS_N_BASES = ("eps_n_harmonic", "eps_n_pooled", "eps_n_pairs")
 """The εN type-A term's names, by what it is evaluated from; the budget's row says which."""
@@ -311,7 +400,7 @@ class PsiEvaluation:
         return self.linear.budget
 
 
-def psi_evaluation(
+def psi_inputs(
     inputs: StationInputs,
     *,
     theta_deg: float,
@@ -324,14 +413,11 @@ def psi_evaluation(
     lat_half_width_deg: float | None,
     verticality: Contribution | None,
     axis_tilt_deg: float | None,
-    seed: int,
     pooled: PooledNoise | None = None,
-    trials: int = PSI_TRIALS,
-) -> PsiEvaluation | None:
-    """The Ψ error's budget through the solver's sensitivities, with every input: u(Θ) and u(Φ) (each
-    the combined u of its inputs, on its ν_eff), the εN type-A term (`eps_n_term`), u(φ0), the unseen
-    tilt, the rotation axis's tilt and the stand's Ψ vernier; validated against the Monte Carlo after
-    JCGM 101 §8. None where an input is missing or the solver refuses the position.
+) -> PsiInputs | None:
+    """The inputs of the Ψ error's budget: u(Θ) and u(Φ) (each the combined u of its inputs, on its
+    ν_eff), the εN type-A term (`eps_n_term`), u(φ0), the unseen tilt, the rotation axis's tilt and
+    the stand's Ψ vernier. None where an input is missing.
 
     Θ and Φ share the X channel's inputs; the rows treat them as independent. Their correlation
     enters through ∂Φ/∂a_X = tanΘ·tanΦ/(g·cosΘ), tanΘ·tanΦ ≤ 0.07 times ∂Θ/∂a_X within ±15°, so the
@@ -353,7 +439,7 @@ def psi_evaluation(
                 dof=own.dof_eff,
                 note=f"u_c of the computed {angle} from its {len(terms)} inputs",
             )
-        psi_inputs = PsiInputs(
+        return PsiInputs(
             theta_deg,
             phi_deg,
             eps_n_deg,
@@ -368,11 +454,29 @@ def psi_evaluation(
                 type_b("stand_vernier_psi", vernier / 60.0, "deg", "rectangular", note=f"KPA-5 vernier ±{vernier:g}′"),
             ),
         )
-        linear = psi_budget(psi_inputs)
-    except (AttitudeError, ValueError):
+    except ValueError:
+        return None
+
+
+def psi_linear(psi: PsiInputs | None) -> PsiBudget | None:
+    """The GUM's linear budget of the Ψ error (`psi_budget`); None where the solver refuses the position."""
+    if psi is None:
         return None
     try:
-        monte_carlo = psi_monte_carlo(psi_inputs, trials, seed)
+        return psi_budget(psi)
+    except (AttitudeError, ValueError):
+        return None
+
+
+def psi_evaluation(psi: PsiInputs | None, seed: int, trials: int = PSI_TRIALS) -> PsiEvaluation | None:
+    """The Ψ error's linear budget (`psi_linear`, the U the run judged its check with), validated
+    against the Monte Carlo after JCGM 101 §8. None where an input is missing or the solver refuses
+    the position."""
+    linear = psi_linear(psi)
+    if psi is None or linear is None:
+        return None
+    try:
+        monte_carlo = psi_monte_carlo(psi, trials, seed)
     except AttitudeError:
         return PsiEvaluation(linear, None, None, linear.budget.expanded_u, "gum", seed)
     validation = validate_psi(linear, monte_carlo, PSI_SIGNIFICANT_DIGITS)
@@ -381,6 +485,93 @@ def psi_evaluation(
     if validation.validated:
         return PsiEvaluation(linear, monte_carlo, validation, linear.budget.expanded_u, "gum", seed, low, high)
     return PsiEvaluation(linear, monte_carlo, validation, max(-low, high), "mc", seed, low, high)
+
+
+@dataclass(frozen=True)
+class PositionBudgets:
+    """A stage-3 position's budgets of its errors of Ψ, Θ and Φ, as the run judged its checks with them."""
+
+    psi_inputs: PsiInputs | None
+    psi: PsiBudget | None
+    """The GUM's linear budget (the protocol validates it against the Monte Carlo, `psi_evaluation`)."""
+    theta: Budget | None
+    phi: Budget | None
+    verticality: Contribution | None
+
+
+def position_budgets(
+    inputs: StationInputs,
+    *,
+    x: Reading | None,
+    y: Reading | None,
+    calibration_x: AccelerometerCalibration,
+    calibration_y: AccelerometerCalibration,
+    g_ms2: float,
+    theta_deg: float | None,
+    phi_deg: float | None,
+    eps_n_deg: float | None,
+    lat_deg: float | None,
+    lat_half_width_deg: float | None,
+    axis_tilt_deg: float | None,
+    series: SeriesFigures,
+    pooled: PooledNoise | None,
+) -> PositionBudgets:
+    """The budgets of a position: Θ and Φ from their inputs (`tilt_terms`) with the unseen tilt
+    (``inputs.horizontal_arcsec``: the dividing head's accuracy where stage 1 read its zeros) and
+    the stand's vernier; Ψ through the solver (`psi_inputs`, `psi_linear`). A budget whose inputs
+    are missing is None."""
+    verticality = verticality_term(inputs.horizontal_arcsec)
+    terms: dict[str, list[Contribution]] = {"theta": [], "phi": []}
+    if x is not None and y is not None:
+        try:
+            terms = {
+                angle: tilt_terms(angle, x, y, calibration_x, calibration_y, g_ms2, inputs.voltmeter)
+                for angle in ("theta", "phi")
+            }
+        except (ValueError, ZeroDivisionError):
+            pass
+    psi = None
+    if theta_deg is not None and phi_deg is not None and eps_n_deg is not None and lat_deg is not None:
+        psi = psi_inputs(
+            inputs,
+            theta_deg=theta_deg,
+            phi_deg=phi_deg,
+            eps_n_deg=eps_n_deg,
+            lat_deg=lat_deg,
+            theta_terms=terms["theta"],
+            phi_terms=terms["phi"],
+            series=series,
+            pooled=pooled,
+            lat_half_width_deg=lat_half_width_deg,
+            verticality=verticality,
+            axis_tilt_deg=axis_tilt_deg,
+        )
+    tilts = {
+        angle: tilt_error_budget(angle, inputs, terms[angle], verticality) if terms[angle] else None
+        for angle in ("theta", "phi")
+    }
+    return PositionBudgets(psi, psi_linear(psi), tilts["theta"], tilts["phi"], verticality)
+
+
+def stage2_error_budget(inputs: StationInputs, series: SeriesFigures, pooled: PooledNoise | None) -> Budget | None:
+    """One series' azimuth error, Ψ = 360° − εN against the gyrocompass: the εN type-A term as
+    `eps_n_term` chooses it (the harmonic fit's u, the comparator's trip noise pooled over the series
+    of its condition, or its own pairs), carried by dΨ/dεN = −1, and the gyrocompass (type B, as its
+    certificate states it). None where the series gives no εN term."""
+    eps_n = eps_n_term(series, -1.0, pooled)
+    if eps_n is None:
+        return None
+    try:
+        return budget_for_stage2_azimuth(
+            eps_n.u,
+            series.pairs or 0,
+            inputs.gyro_accuracy_arcsec or 0.0,
+            eps_n=eps_n,
+            gyro_distribution=inputs.gyro_distribution,
+            k=COVERAGE,
+        )
+    except ValueError:
+        return None
 
 
 def stage2_series_budget(

@@ -386,6 +386,7 @@ def budget_for_stage2_azimuth(
     *,
     mirror_u_arcsec: float | None = None,
     harmonic_readings: int | None = None,
+    eps_n: Contribution | None = None,
     gyro_distribution: Literal["rectangular", "normal"] = "rectangular",
     k: float | Literal["student"] = 2.0,
 ) -> Budget:
@@ -404,9 +405,12 @@ def budget_for_stage2_azimuth(
       that noise twice (conservative).
     - ``mirror`` (type B, optional): the autocollimation reading of the mirror, a standard
       uncertainty in arc-seconds.
+
+    ``eps_n``, given, is the εN term as the caller evaluated it (app.maths.error_budgets.eps_n_term,
+    which may pool the series' noise), in place of ``series_dispersion``.
     """
     items = [
-        _eps_n_term(u_eps_n_deg, n_pairs, -1.0, harmonic_readings),
+        eps_n if eps_n is not None else _eps_n_term(u_eps_n_deg, n_pairs, -1.0, harmonic_readings),
         _gyrocompass_term(gyro_accuracy_arcsec, gyro_distribution),
     ]
     if (n_repeats is None) != (repeat_std_deg is None):

@@ -14,6 +14,7 @@ from typing import Any
 
 from app.calibration_chain import FIELDS as CALIBRATION_FIELDS
 from app.engine.actions import ACTIONS, Action, argument_words
+from app.maths.error_budgets import UNCERTAINTY_FIELDS
 from app.procedures.model import Procedure, Ref, Step, Where
 from app.procedures.nodes import Problems
 from app.station import ACCURACY_FIELDS
@@ -70,6 +71,7 @@ class Checker:
         scope.names["site"] = Produced(False, SITE_FIELDS)
         scope.names["calibration"] = Produced(False, frozenset(CALIBRATION_FIELDS))
         scope.names["accuracy"] = Produced(False, frozenset(ACCURACY_FIELDS.values()))
+        scope.names["uncertainty"] = Produced(True, UNCERTAINTY_FIELDS)
         self.steps(procedure.steps, scope)
         self.problems.raise_if_any()
 

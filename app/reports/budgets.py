@@ -9,6 +9,7 @@ import math
 from collections.abc import Iterable
 
 from app.errors import NpoError
+from app.maths.error_budgets import EPS_N_BASES as EPS_N_BASES
 from app.maths.error_budgets import PSI_SEED as PSI_SEED
 from app.maths.error_budgets import AccelerometerCalibration as AccelerometerCalibration
 from app.maths.error_budgets import PooledNoise as PooledNoise
@@ -19,11 +20,15 @@ from app.maths.error_budgets import StationInputs as StationInputs
 from app.maths.error_budgets import eps_n_term as eps_n_term
 from app.maths.error_budgets import largest as largest
 from app.maths.error_budgets import pooled_noise as pooled_noise
+from app.maths.error_budgets import position_budgets as position_budgets
 from app.maths.error_budgets import psi_evaluation as psi_evaluation
+from app.maths.error_budgets import psi_inputs as psi_inputs
+from app.maths.error_budgets import stage2_error_budget as stage2_error_budget
 from app.maths.error_budgets import stage2_mean_budget as stage2_mean_budget
 from app.maths.error_budgets import stage2_series_budget as stage2_series_budget
 from app.maths.error_budgets import tilt_error_budget as tilt_error_budget
 from app.maths.error_budgets import tilt_terms as tilt_terms
+from app.maths.error_budgets import uncertainty_values as uncertainty_values
 from app.maths.error_budgets import verticality_term as verticality_term
 from app.maths.uncertainty import coverage_factor
 from app.procedures.model import Ref
@@ -70,5 +75,3 @@ def stage1_coverage(store: Store, run_ids: Iterable[int]) -> Stage1Coverage:
             dof = stage1_dof(run, record["path"]) if run is not None else math.inf
             found[(run_id, record["sensor"], record["quantity"], record["phase"])] = (coverage_factor(dof), dof)
     return found
-
-

@@ -6,8 +6,9 @@ from __future__ import annotations
 
 from app.engine.functions import FUNCTIONS, Refused
 from app.engine.plan import Occurrence
+from app.engine.values import MissingValue
 from app.procedures import fields as f
-from app.procedures.model import Step
+from app.procedures.model import Ref, Step
 from app.steps.kind import Checker, Context, Outcome, Produced, Scope, StepKind
 from app.storage.store import Calibration, StepRecord
 from drivers.vocabulary import SENSORS
@@ -36,6 +37,12 @@ def check(checker: Checker, step: Step, scope: Scope) -> None:
     if given and given != function.together:
         missing = ", ".join(sorted(function.together - given))
         checker.bad(step.where, f"the function {function.name} takes {missing} with {', '.join(sorted(given))}")
+    for name in function.whole & set(spec["inputs"]):
+        given = spec["inputs"][name]
+        if not isinstance(given, Ref) or given.field is not None:
+            checker.bad(
+                step.where, f"the function {function.name} takes a step's every field as '{name}': $name, not {given}"
+            )
     calibration = spec.get("calibration")
     if calibration is not None:
         if not function.calibration:
@@ -52,7 +59,13 @@ def check(checker: Checker, step: Step, scope: Scope) -> None:
 def run(occurrence: Occurrence, ctx: Context) -> Outcome:
     spec = occurrence.step.spec
     function = FUNCTIONS[spec["function"]]
-    inputs = ctx.values.resolve(occurrence, spec["inputs"])
+    inputs = {
+        name: _whole(occurrence, ctx, given) if name in function.whole else ctx.values.resolve(occurrence, given)
+        for name, given in spec["inputs"].items()
+    }
+    if function.pools is not None:
+        pooled, over = function.pools
+        inputs[f"{pooled}_earlier"] = ctx.values.earlier(occurrence, spec["inputs"][pooled].name, over == "condition")
     try:
         outputs = function.run(**inputs)
     except Refused as refusal:
@@ -75,6 +88,15 @@ def run(occurrence: Occurrence, ctx: Context) -> Outcome:
                 )
             )
     return Outcome(StepRecord("passed", calibrations=calibrations), dict(outputs), dict(function.outputs))
+
+
+def _whole(occurrence: Occurrence, ctx: Context, given: Ref) -> dict[str, object]:
+    found = ctx.values.lookup(occurrence, given.name)
+    if found is None:
+        raise MissingValue(
+            f"{given} is not available: the step that produces it did not finish (it failed or was skipped)"
+        )
+    return dict(found)
 
 
 KIND = StepKind(

@@ -268,10 +268,12 @@ def judge(
     spec: Mapping[str, Any], occurrence: Occurrence, ctx: Context, value: float, low: float | None, high: float | None
 ) -> Judgement:
     rule = decision.chosen(spec.get("rule"), ctx.procedure_rule, ctx.station_rule)
-    k = float(ctx.values.resolve(occurrence, spec.get("coverage_factor", decision.COVERAGE_FACTOR)))
     try:
         u = ctx.values.resolve(occurrence, spec.get("standard_uncertainty"))
+        k = float(ctx.values.resolve(occurrence, spec.get("coverage_factor", decision.COVERAGE_FACTOR)))
     except MissingValue:
-        u = None  # the step that gives it left it out (a calibration without repeated readings)
+        # the step that gives them left them out (a calibration without repeated readings, a budget
+        # without an input)
+        u, k = None, decision.COVERAGE_FACTOR
     expanded_u = None if u is None else k * abs(float(u))
     return Judgement(decision.decide(value, low, high, rule.name, expanded_u), rule, expanded_u, k, spec.get("source"))

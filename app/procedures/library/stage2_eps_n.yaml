@@ -1,6 +1,6 @@
 schema: npo-procedure/1
 id: stage2_eps_n
-version: "1.0"
+version: "1.1"
 title:
   ru: "Этап 2. Серии вращений и угол εN"
   en: "Stage 2. Rotation series and the angle εN"
@@ -138,6 +138,11 @@ steps:
             function: angle_error
             inputs: {computed_deg: $azimuth.psi_deg, reference_deg: $reference}
             name: error
+          - id: error_budget
+            kind: compute
+            function: stage2_error_budget
+            inputs: {series: $eps_n, uncertainty: $uncertainty}
+            name: error_budget
           - id: check_azimuth
             kind: check
             title: {ru: "Погрешность азимута", en: "Azimuth error"}
@@ -145,6 +150,8 @@ steps:
             nominal: 0
             tolerance: $azimuth_tolerance_deg
             source: provisional
+            standard_uncertainty: $error_budget.u_deg
+            coverage_factor: $error_budget.k
             unit: deg
   - id: dus_reset
     kind: set

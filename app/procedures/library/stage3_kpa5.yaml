@@ -1,6 +1,6 @@
 schema: npo-procedure/1
 id: stage3_kpa5
-version: "1.0"
+version: "1.1"
 title:
   ru: "Этап 3. Углы Эйлера–Крылова на стенде КПА-5"
   en: "Stage 3. Euler–Krylov angles on the KPA-5 stand"
@@ -141,6 +141,15 @@ steps:
         inputs: {psi_deg: $azimuth.psi_deg, theta_deg: $tilt.theta_deg, phi_deg: $tilt.phi_deg,
                  psi_set_deg: $set.psi_deg, theta_set_deg: $set.theta_deg, phi_set_deg: $set.phi_deg}
         name: errors
+      - id: budgets
+        kind: compute
+        function: stage3_error_budgets
+        inputs: {series: $eps_n, uncertainty: $uncertainty, u_x: $u_x, u_y: $u_y,
+                 theta_deg: $tilt.theta_deg, phi_deg: $tilt.phi_deg, lat_deg: $site.latitude_deg, g_ms2: $site.g_ms2,
+                 scale_x_v_per_ms2: $calibration.accel_x_scale_v_per_ms2, zero_x_v: $calibration.accel_x_zero_v,
+                 scale_y_v_per_ms2: $calibration.accel_y_scale_v_per_ms2, zero_y_v: $calibration.accel_y_zero_v,
+                 axis_tilt_deg: $axis_tilt_deg}
+        name: budgets
       - id: check_psi
         kind: check
         title: {ru: "Погрешность Ψ", en: "Error of Ψ"}
@@ -148,6 +157,8 @@ steps:
         nominal: 0
         tolerance: $psi_tolerance_deg
         source: provisional
+        standard_uncertainty: $budgets.psi_u_deg
+        coverage_factor: $budgets.psi_k
         unit: deg
       - id: check_theta
         kind: check
@@ -156,6 +167,8 @@ steps:
         nominal: 0
         tolerance: $tilt_tolerance_deg
         source: provisional
+        standard_uncertainty: $budgets.theta_u_deg
+        coverage_factor: $budgets.theta_k
         unit: deg
       - id: check_phi
         kind: check
@@ -164,4 +177,6 @@ steps:
         nominal: 0
         tolerance: $tilt_tolerance_deg
         source: provisional
+        standard_uncertainty: $budgets.phi_u_deg
+        coverage_factor: $budgets.phi_k
         unit: deg

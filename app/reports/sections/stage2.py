@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 import statistics
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from typing import ClassVar
 
@@ -35,7 +36,16 @@ from app.maths.azimuth_separation import AxisTilt, AzimuthSeparation, separate
 from app.maths.uncertainty import Budget
 from app.procedures.decision import combined
 from app.procedures.model import Procedure
-from app.reports.budgets import StationInputs, budget_inputs, largest, stage2_mean_budget, stage2_series_budget
+from app.reports.budgets import (
+    EPS_N_BASES,
+    SeriesFigures,
+    StationInputs,
+    budget_inputs,
+    largest,
+    pooled_noise,
+    stage2_error_budget,
+    stage2_mean_budget,
+)
 from app.reports.labels import Labels
 from app.reports.plots import decimal_comma, format_number
 from app.reports.runs import StageRun
@@ -67,6 +77,7 @@ SERIES = Reads(
         "difference_u_deg",
         "sampling",
         "sample_step_deg",
+        "amplitude_v",
     ),
 )
 AZIMUTH = Reads("azimuths.conditions.azimuth", "compute", "azimuth", ("psi_deg",))
@@ -101,6 +112,11 @@ class Series:
     estimates: Estimates | None = None
     azimuth: int = 1
     """The number of the dividing head's setting it ran at."""
+    judged_u_deg: float | None = None
+    """The U the run judged its check with (None: not known to it, or a run of before it was)."""
+    rule: str | None = None
+    """The decision rule its check was judged under."""
+    figures: SeriesFigures | None = None
 
 
 @dataclass(frozen=True)
@@ -203,17 +219,36 @@ def _per_pair(run: StageRun, path: str) -> list[float]:
     return [value for _, value in sorted(numbered)]
 
 
+def series_figures(run: StageRun, scope: str) -> SeriesFigures:
+    """A series' figures as the run's budget step took them (`SeriesFigures.of` its stored fields)."""
+    path = SERIES.at(scope)
+    fields = {
+        name: run.value(path, SERIES.value(name))
+        for name in ("u_deg", "pairs", "std_deg", "harmonic_u_deg", "harmonic_samples", "amplitude_v")
+    }
+    return SeriesFigures.of({**fields, "estimator": run.text(path, SERIES.value("estimator"))})
+
+
 def _series(
-    run: StageRun, index: int, scope: str, reference: float | None, inputs: StationInputs, azimuth: int
+    run: StageRun,
+    index: int,
+    scope: str,
+    reference: float | None,
+    inputs: StationInputs,
+    azimuth: int,
+    earlier: list[SeriesFigures],
 ) -> Series:
+    """``earlier``: the figures of the series of its condition run before it, whose trip noise its
+    εN term pools with its own, as the run's budget step did."""
     bindings = run.bindings[scope]
     path = SERIES.at(scope)
     pairs = run.value(path, SERIES.value("pairs"))
-    eps_u = run.value(path, SERIES.value("u_deg"))
     check = run.row(CHECK.at(scope), CHECK.value())
     estimates = _estimates(run, path)
-    readings = estimates.readings if estimates is not None and estimates.reported == "harmonic" else None
-    budget = stage2_series_budget(inputs, eps_u, int(pairs) if pairs else None, readings)
+    figures = series_figures(run, scope)
+    budget = stage2_error_budget(inputs, figures, pooled_noise([*earlier, figures]))
+    eps_n_row = next((row for row in budget.rows if row.name in EPS_N_BASES), None) if budget else None
+    eps_u = eps_n_row.u if eps_n_row is not None else run.value(path, SERIES.value("u_deg"))
     delay = run.value(DUS.at(scope), DUS.value("delay_s"))
     noise = run.value(DUS.at(scope), DUS.value("noise_v"))
     return Series(
@@ -234,13 +269,21 @@ def _series(
         low_deg=check["low"] if check else None,
         high_deg=check["high"] if check else None,
         verdict=check["verdict"] if check else None,
+        judged_u_deg=check["expanded_uncertainty"] if check else None,
+        rule=check["decision_rule"] if check else None,
         budget=budget,
         eps_u_deg=eps_u,
-        condition=tuple(sorted((k, v) for k, v in bindings.items() if k != "repeat")),
+        condition=_condition_of(bindings),
         turns=bindings.get("turns_each_way"),
         estimates=estimates,
         azimuth=azimuth,
+        figures=figures,
     )
+
+
+def _condition_of(bindings: Mapping[str, object]) -> tuple[object, ...]:
+    """The loop's variables but the repeat's number: the series of one condition share it."""
+    return tuple(sorted((k, v) for k, v in bindings.items() if k != "repeat"))
 
 
 def _estimates(run: StageRun, path: str) -> Estimates | None:
@@ -349,7 +392,9 @@ def stage2(run: StageRun) -> Stage2:
     for number, azimuth_scope in enumerate(scopes, start=1):
         reference = run.value(REFERENCE.at(azimuth_scope), REFERENCE.value())
         for scope in run.loop_scopes(CONDITIONS.path.rsplit(".", 1)[-1], within=azimuth_scope):
-            series.append(_series(run, len(series) + 1, scope, reference, inputs, number))
+            condition = _condition_of(run.bindings[scope])
+            earlier = [s.figures for s in series if s.condition == condition]
+            series.append(_series(run, len(series) + 1, scope, reference, inputs, number, earlier))
             members.setdefault(number, []).append(series[-1])
     azimuths, separation = _separated(
         [_azimuth(run, number, scope, members.get(number, []), inputs) for number, scope in enumerate(scopes, start=1)]

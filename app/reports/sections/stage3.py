@@ -9,7 +9,7 @@ verniers), ``tilt.theta_deg``/``tilt.phi_deg``, ``azimuth.psi_deg`` (+ ``.gain``
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import ClassVar
 
 from matplotlib.figure import Figure
@@ -31,16 +31,16 @@ from app.reports.budgets import (
     budget_inputs,
     largest,
     pooled_noise,
+    position_budgets,
     psi_evaluation,
     stage1_dof,
-    tilt_error_budget,
-    tilt_terms,
-    verticality_term,
+    uncertainty_values,
 )
 from app.reports.labels import Labels
 from app.reports.plots import decimal_comma, format_number
 from app.reports.runs import StageRun, load_stage_run
 from app.reports.sections.section import BudgetListing, Reads, Section
+from app.station import Station
 from app.storage.store import Store
 
 ANGLES = ("psi", "theta", "phi")
@@ -82,7 +82,11 @@ class AngleResult:
     low_deg: float | None
     high_deg: float | None
     verdict: str | None
-    """pass, fail, or None when the check did not run."""
+    """pass, conditional, fail, or None when the check did not run."""
+    judged_u_deg: float | None = None
+    """The U the run judged the check with (None: not known to it, or a run of before it was)."""
+    rule: str | None = None
+    """The decision rule the check was judged under."""
 
 
 @dataclass(frozen=True)
@@ -184,17 +188,10 @@ def _accelerometers(
 
 
 def _series_figures(run: StageRun, scope: str) -> SeriesFigures:
+    """The series' figures as the run's budget step took them (`SeriesFigures.of` its stored fields)."""
     path = SERIES.at(scope)
-    pairs, readings = run.value(path, SERIES.value("pairs")), run.value(path, SERIES.value("harmonic_samples"))
-    return SeriesFigures(
-        u_deg=run.value(path, SERIES.value("u_deg")),
-        pairs=int(pairs) if pairs else None,
-        std_deg=run.value(path, SERIES.value("std_deg")),
-        estimator=run.text(path, SERIES.value("estimator")),
-        harmonic_u_deg=run.value(path, SERIES.value("harmonic_u_deg")),
-        harmonic_samples=int(readings) if readings else None,
-        amplitude_v=run.value(path, SERIES.value("amplitude_v")),
-    )
+    fields = {name: run.value(path, SERIES.value(name)) for name in SERIES.fields if name != "estimator"}
+    return SeriesFigures.of({**fields, "estimator": run.text(path, SERIES.value("estimator"))})
 
 
 def _position(
@@ -206,47 +203,30 @@ def _position(
     pooled: PooledNoise | None,
 ) -> Position:
     bindings = run.bindings[scope]
-    x, y = _reading(run, scope, "u_x"), _reading(run, scope, "u_y")
-    theta = run.value(TILT.at(scope), TILT.value("theta_deg"))
-    phi = run.value(TILT.at(scope), TILT.value("phi_deg"))
-    eps_n = run.value(SERIES.at(scope), SERIES.value())
-    horizontal = calibration.horizontal_arcsec if calibration is not None else None
-    verticality = verticality_term(horizontal if horizontal is not None else inputs.horizontal_arcsec)
-    terms: dict[str, list] = {"theta": [], "phi": []}
-    if x is not None and y is not None:
-        calibration_x, calibration_y = _accelerometers(run, calibration)
-        try:
-            terms = {
-                angle: tilt_terms(angle, x, y, calibration_x, calibration_y, run.info["g_ms2"], inputs.voltmeter)
-                for angle in ("theta", "phi")
-            }
-        except ValueError:
-            pass
-    psi = None
     site = run.station.site if run.station is not None else None
-    if theta is not None and phi is not None and eps_n is not None and site is not None:
-        tilt = run.info["parameters"].get(AXIS_TILT)
-        psi = psi_evaluation(
-            inputs,
-            theta_deg=theta,
-            phi_deg=phi,
-            eps_n_deg=eps_n,
-            lat_deg=site.latitude_deg,
-            theta_terms=terms["theta"],
-            phi_terms=terms["phi"],
-            series=_series_figures(run, scope),
-            pooled=pooled,
-            lat_half_width_deg=site.latitude_half_width_deg,
-            verticality=verticality,
-            axis_tilt_deg=None if tilt is None else float(tilt),
-            seed=PSI_SEED + index,
-        )
+    tilt = run.info["parameters"].get(AXIS_TILT)
+    calibration_x, calibration_y = _accelerometers(run, calibration)
+    found = position_budgets(
+        _with_horizontal(inputs, calibration),
+        x=_reading(run, scope, "u_x"),
+        y=_reading(run, scope, "u_y"),
+        calibration_x=calibration_x,
+        calibration_y=calibration_y,
+        g_ms2=run.info["g_ms2"],
+        theta_deg=run.value(TILT.at(scope), TILT.value("theta_deg")),
+        phi_deg=run.value(TILT.at(scope), TILT.value("phi_deg")),
+        eps_n_deg=run.value(SERIES.at(scope), SERIES.value()),
+        lat_deg=site.latitude_deg if site is not None else None,
+        lat_half_width_deg=site.latitude_half_width_deg if site is not None else None,
+        axis_tilt_deg=None if tilt is None else float(tilt),
+        series=_series_figures(run, scope),
+        pooled=pooled,
+    )
+    psi = psi_evaluation(found.psi_inputs, PSI_SEED + index)
     budgets: dict[str, Budget | None] = {
         "psi": psi.budget if psi is not None else None,
-        **{
-            angle: tilt_error_budget(angle, inputs, terms[angle], verticality) if terms[angle] else None
-            for angle in ("theta", "phi")
-        },
+        "theta": found.theta,
+        "phi": found.phi,
     }
     angles = {}
     for angle in ANGLES:
@@ -265,10 +245,32 @@ def _position(
             low_deg=check["low"] if check else None,
             high_deg=check["high"] if check else None,
             verdict=check["verdict"] if check else None,
+            judged_u_deg=check["expanded_uncertainty"] if check else None,
+            rule=check["decision_rule"] if check else None,
         )
     complete = all(a.verdict is not None for a in angles.values())
     nominal = {angle: float(bindings[f"{angle}_deg"]) for angle in ANGLES if f"{angle}_deg" in bindings}
     return Position(index, scope, nominal, angles, complete, budgets, psi)
+
+
+def uncertainty_of(store: Store, station: Station, run_id: int | None, override: str | None) -> dict[str, float]:
+    """``$uncertainty`` of a run that converts with calibration run ``run_id``: the station's figures
+    (the unseen tilt of the calibration's station where it states one) and the calibration's
+    uncertainties, as the protocol's stage-3 section takes them."""
+    calibration = calibration_of(store, run_id, override)
+    return uncertainty_values(
+        _with_horizontal(budget_inputs(station), calibration),
+        station.site.latitude_half_width_deg,
+        calibration.uncertainties if calibration is not None else {},
+        calibration.dof if calibration is not None else {},
+    )
+
+
+def _with_horizontal(inputs: StationInputs, calibration: CalibrationUsed | None) -> StationInputs:
+    """The station's figures with the unseen tilt of the calibration the run converted with: the
+    dividing head's accuracy in the calibration run's station file where it states one."""
+    horizontal = calibration.horizontal_arcsec if calibration is not None else None
+    return inputs if horizontal is None else replace(inputs, horizontal_arcsec=horizontal)
 
 
 def _summary(angle: str, positions: list[Position]) -> AngleSummary:
@@ -295,7 +297,13 @@ def _summary(angle: str, positions: list[Position]) -> AngleSummary:
 
 
 def calibration_used(store: Store, run: StageRun) -> CalibrationUsed | None:
-    run_id, override = run.info.get("calibration_run_id"), run.info.get("calibration_override")
+    return calibration_of(store, run.info.get("calibration_run_id"), run.info.get("calibration_override"))
+
+
+def calibration_of(store: Store, run_id: int | None, override: str | None) -> CalibrationUsed | None:
+    """The stage-1 calibration run ``run_id`` recorded, with its uncertainties, their ν and the
+    dividing head's accuracy of its station file: what a stage-3 run's budgets take (the run's own
+    budget step through its session's ``$uncertainty``, and its protocol)."""
     if run_id is None and override is None:
         return None
     if run_id is None:
@@ -333,10 +341,13 @@ def calibration_used(store: Store, run: StageRun) -> CalibrationUsed | None:
 def stage3(run: StageRun, calibration: CalibrationUsed | None = None) -> Stage3:
     inputs = budget_inputs(run.station)
     scopes = run.loop_scopes(POSITIONS.path)
-    pooled = pooled_noise([_series_figures(run, scope) for scope in scopes])
+    figures = [_series_figures(run, scope) for scope in scopes]
+    # each position's εN term pools the series up to its own, as the run's budget step could when it judged it
     positions = [
-        _position(run, index, scope, inputs, calibration, pooled) for index, scope in enumerate(scopes, start=1)
+        _position(run, index, scope, inputs, calibration, pooled_noise(figures[:index]))
+        for index, scope in enumerate(scopes, start=1)
     ]
+    pooled = pooled_noise(figures)
     summaries = {angle: _summary(angle, positions) for angle in ANGLES}
     verdicts = [a.verdict for p in positions for a in p.angles.values()]
     verdict = combined(
