@@ -24,7 +24,18 @@ LABELS: dict[str, dict[str, str]] = {
         ),
         "eps_n_pooled_note": (
             "Составляющая εN по типу A — модель шума σ/(A·√(4n)): шум срабатываний компаратора объединён "
-            "по {series} сериям прогона (ν = {dof}), A — амплитуда ДУС каждой серии."
+            "по сериям прогона до серии положения включительно (всего {series} серий, ν = {dof}), как его "
+            "мог объединить прогон, вынося решение; A — амплитуда ДУС каждой серии."
+        ),
+        "verdict_u_note": (
+            "Решения вынесены во время прогона с U линейного бюджета (GUM, k = t_p(ν_eff)), который здесь "
+            "напечатан; где метод Монте-Карло с ним не согласился (отмечены «МК»), показано U Монте-Карло, "
+            "а решение вынесено с U GUM ({positions})."
+        ),
+        "stage2_budget_note": (
+            "Каждая серия оценена во время прогона с напечатанным U: составляющая εN — гармоническая "
+            "аппроксимация серии, или шум срабатываний компаратора, объединённый по уже выполненным сериям "
+            "того же условия (при всех установках головки), или разброс пар самой серии; какая — в строке бюджета."
         ),
         "mc_short": "МК",
         "mc_title": "Проверка методом Монте-Карло (JCGM 101, разд. 8)",
@@ -63,7 +74,18 @@ LABELS: dict[str, dict[str, str]] = {
         ),
         "eps_n_pooled_note": (
             "The εN type-A term is the noise model σ/(A·√(4n)): the comparator's trip noise pooled over the "
-            "run's {series} series (ν = {dof}), A the rate sensor (ДУС) amplitude of each series."
+            "run's series up to the position's own (of {series} series in all, ν = {dof}), as the run could "
+            "pool it when it judged the position; A the rate sensor (ДУС) amplitude of each series."
+        ),
+        "verdict_u_note": (
+            "The verdicts were made during the run with the linear budget's U (GUM, k = t_p(ν_eff)) printed "
+            "here; where the Monte Carlo disagreed with it (marked MC), the U shown is the Monte Carlo's and "
+            "the verdict used the GUM's U ({positions})."
+        ),
+        "stage2_budget_note": (
+            "Each series was judged during the run with the U printed: its εN term is the series' harmonic fit, "
+            "or the comparator's trip noise pooled over the series of its condition run before it (at every "
+            "setting of the head), or the dispersion of its own pairs; its budget row says which."
         ),
         "mc_short": "MC",
         "mc_title": "Monte Carlo check (JCGM 101 §8)",

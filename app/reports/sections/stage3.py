@@ -150,6 +150,20 @@ class Stage3:
     """The comparator's trip noise pooled over the run's series, where the εN terms take it."""
 
     @property
+    def judged_at_run_time(self) -> bool:
+        """Some check was judged with a U the run evaluated (a procedure with its budget step)."""
+        return any(a.judged_u_deg is not None for p in self.positions for a in p.angles.values())
+
+    @property
+    def judged_by_gum(self) -> list[int]:
+        """The positions whose Ψ the protocol reports with the Monte Carlo's U and the run judged with the GUM's."""
+        return [
+            p.index
+            for p in self.positions
+            if p.psi is not None and p.psi.method == "mc" and p.angles["psi"].judged_u_deg is not None
+        ]
+
+    @property
     def pooled_used(self) -> bool:
         """Some position's Ψ budget takes its εN term from the pooled noise."""
         return any(row.name == "eps_n_pooled" for p in self.positions if p.psi is not None for row in p.psi.budget.rows)
