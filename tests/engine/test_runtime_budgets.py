@@ -76,7 +76,7 @@ def test_stage2_judges_its_series_with_the_protocols_u_at_the_limits_edge(tmp_pa
     edge = {**STAGE2, "azimuth_tolerance_deg": abs(error) + expanded / 2}
     at_edge_guarded = checks(store, run(store, tmp_path, guarded("stage2_eps_n", tmp_path), edge, 21))
     at_edge_simple = checks(store, run(store, tmp_path, procedure_path("stage2_eps_n"), edge, 21))
-    ((path, judged),) = at_edge_guarded.items()
+    (judged,) = at_edge_guarded.values()
     assert (judged["verdict"], judged["decision_rule"], judged["rule_origin"]) == (
         "conditional",
         "guarded",
