@@ -29,6 +29,11 @@ LABELS: dict[str, dict[str, str]] = {
             "Ей соответствует наклон оси вращения платформы в приборе a<sub>X</sub> = {x}° (к оси X), a<sub>Y</sub> = {y}° "
             "(к оси Y): {magnitude}° в направлении {direction}° от X к Y"
         ),
+        "stage2_flat": (
+            "Прогон записан по методике этапа 2 до повторения серий при нескольких установках делительной "
+            "головки (одно визирование, головка не поворачивалась): постоянная и поворачивающаяся с азимутом "
+            "части погрешности не разделяются, даны серии и их условия"
+        ),
         "separation_missing": "Различных установок меньше трёх: поворачивающаяся часть не определяется, дано только среднее",
         "separation_note": (
             "Погрешность каждой установки приближена первой гармоникой e(Ψ) = c + a·cos Ψ + b·sin Ψ по опорному азимуту Ψ "
@@ -62,6 +67,11 @@ LABELS: dict[str, dict[str, str]] = {
         "axis_tilt_line": (
             "It implies a tilt of the platform's rotation axis in the device a<sub>X</sub> = {x}° (toward X), a<sub>Y</sub> = {y}° "
             "(toward Y): {magnitude}° toward {direction}° from X to Y"
+        ),
+        "stage2_flat": (
+            "The run was recorded with stage 2's procedure of before the series were repeated at several settings "
+            "of the dividing head (one sighting, the head not turned): the part of the error that stays and the "
+            "part that turns with the azimuth cannot be separated; the series and their conditions are given"
         ),
         "separation_missing": (
             "Fewer than three distinct settings: the part that turns is not determined; only the mean is given"

@@ -28,7 +28,7 @@ LABELS: dict[str, dict[str, str]] = {
             "мог объединить прогон, вынося решение; A — амплитуда ДУС каждой серии."
         ),
         "verdict_u_note": (
-            "Решения вынесены во время прогона с U линейного бюджета (GUM, k = t_p(ν_eff)), который здесь "
+            "Решения вынесены во время прогона с U линейного бюджета (GUM, k по Стьюденту), который здесь "
             "напечатан; где метод Монте-Карло с ним не согласился (отмечены «МК»), показано U Монте-Карло, "
             "а решение вынесено с U GUM ({positions})."
         ),
@@ -78,7 +78,7 @@ LABELS: dict[str, dict[str, str]] = {
             "pool it when it judged the position; A the rate sensor (ДУС) amplitude of each series."
         ),
         "verdict_u_note": (
-            "The verdicts were made during the run with the linear budget's U (GUM, k = t_p(ν_eff)) printed "
+            "The verdicts were made during the run with the linear budget's U (GUM, Student's k) printed "
             "here; where the Monte Carlo disagreed with it (marked MC), the U shown is the Monte Carlo's and "
             "the verdict used the GUM's U ({positions})."
         ),

@@ -112,7 +112,7 @@ def test_a_position_interrupted_in_its_series_is_run_again_whole(tmp_path: Path)
         superseded = [s["path"].removeprefix("positions[2].") for s in info["steps"] if s["superseded_by"]]
         assert superseded == ["stand", "sa1_a", "u_x", "u_y", "tilt", "sa1_omega", "series"]
         assert all(n == 1 for n in count_current_passed(store, run_id).values()), "no step counted twice"
-        assert len(count_current_passed(store, run_id)) == 2 + 3 * 12  # ambient, mount, 3 positions
+        assert len(count_current_passed(store, run_id)) == 2 + 3 * 13  # ambient, mount, 3 positions
         # the position starts by setting the stand and SA1 itself: nothing to set first
         assert reestablished == []
         resumed, uninterrupted = errors_by_position(store, run_id), errors_by_position(store, reference)

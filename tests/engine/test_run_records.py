@@ -145,5 +145,5 @@ def test_a_second_process_reads_while_a_run_writes(tmp_path: Path) -> None:
         session.bench.close()
         reader.close()
         log = store.show_run(run_id)["log"]
-    assert seen == sorted(seen) and seen[-1] == 2 + 2 * 12  # ambient, mount, 2 positions
+    assert seen == sorted(seen) and seen[-1] == 2 + 2 * 13  # ambient, mount, 2 positions
     assert not [entry for entry in log if "display failed" in entry["message"]]

@@ -96,6 +96,7 @@ def test_the_psi_budget_table_reads_with_every_input_and_its_check(
     assert f"{figure(evaluation.validation.d_low)}°, {figure(evaluation.validation.d_high)}°" in text
     outcome = OUTCOME[lang][0 if evaluation.validation.validated else 1]
     assert f"{outcome} ({figure(evaluation.expanded_u_deg)}°)" in text
-    # the pooled εN term's degrees of freedom, not the one of two pairs
+    # the pooled εN term's degrees of freedom, not the one of two pairs: pooled over the series up to its
+    # position's, as the run judged it (at most the whole run's)
     eps = budget.row("eps_n_pooled")
-    assert section.pooled is not None and eps.dof == section.pooled.dof > 1.0
+    assert section.pooled is not None and 1.0 < eps.dof <= section.pooled.dof

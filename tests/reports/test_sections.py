@@ -30,7 +30,11 @@ def test_every_stage_has_its_section_and_the_others_their_checks() -> None:
         ),
         (
             "stage2_eps_n",
-            [("    name: eps_n\n", "    name: epsilon\n"), ("$eps_n}", "$epsilon}")],
+            [
+                ("    name: eps_n\n", "    name: epsilon\n"),
+                ("$eps_n}", "$epsilon}"),
+                ("{series: $eps_n,", "{series: $epsilon,"),
+            ],
             r":\d+:13: the protocol's stage 2 section reads 'azimuths.conditions.series' as series named 'eps_n', "
             "not 'epsilon'",
         ),

@@ -83,6 +83,24 @@ SERIES = Reads(
 AZIMUTH = Reads("azimuths.conditions.azimuth", "compute", "azimuth", ("psi_deg",))
 ERROR = Reads("azimuths.conditions.error", "compute", "error", ("error_deg",))
 CHECK = Reads("azimuths.conditions.check_azimuth", "check", "error.error_deg")
+FLAT_REFERENCE = Reads("reference", "entry", "reference", REFERENCE.fields)
+"""The flat layout of before the head's azimuths (procedure 1.0 of 2026 before its session 4): one
+sighting, then ``conditions`` at the top."""
+
+
+def _flat(procedure: Procedure | None) -> bool:
+    """Stage 2 recorded before its series were repeated at the head's azimuths: no ``azimuths`` loop."""
+    return procedure is not None and not any(s.id == AZIMUTHS.path for s in procedure.steps)
+
+
+def _flat_reads(reads: list[Reads]) -> list[Reads]:
+    """The reads of the azimuths' layout at the flat layout's paths (no azimuth, no head)."""
+    flat = []
+    for read in reads:
+        if read in (AZIMUTHS, HEAD):
+            continue
+        flat.append(FLAT_REFERENCE if read is REFERENCE else replace(read, path=read.path.removeprefix("azimuths.")))
+    return flat
 
 
 @dataclass(frozen=True)
@@ -202,6 +220,8 @@ class Stage2:
     """As the station file states it; None: not stated, and left out of the budgets."""
     samplings: tuple[tuple[str, float | None], ...] = ()
     """How the series' ДУС readings got their angles: (``triggered`` or ``clock``, the step), each once."""
+    flat: bool = False
+    """Recorded before the head's azimuths (`_flat`): one sighting, nothing to separate."""
 
     @property
     def compared(self) -> bool:
@@ -336,12 +356,13 @@ def _condition(members: list[Series], inputs: StationInputs) -> Condition:
 
 
 def _azimuth(run: StageRun, index: int, scope: str, members: list[Series], inputs: StationInputs) -> Azimuth:
+    """The azimuth of iteration ``scope`` of the azimuths' loop; "": the one sighting of a flat run."""
     done = [s for s in members if s.error_deg is not None]
     errors = [s.error_deg for s in done if s.error_deg is not None]
-    reference = REFERENCE.at(scope)
+    reference = REFERENCE.at(scope) if scope else FLAT_REFERENCE.at()
     return Azimuth(
         index,
-        run.value(HEAD.at(scope), HEAD.value()),
+        run.value(HEAD.at(scope), HEAD.value()) if scope else None,
         run.value(reference, REFERENCE.value()),
         run.value(reference, REFERENCE.value("reading_deg")),
         run.value(reference, REFERENCE.value("platform_deg")),
@@ -388,17 +409,21 @@ def stage2(run: StageRun) -> Stage2:
     inputs = budget_inputs(run.station)
     series: list[Series] = []
     members: dict[int, list[Series]] = {}
-    scopes = run.loop_scopes(AZIMUTHS.path)
+    flat = _flat(run.procedure)
+    scopes = [""] if flat else run.loop_scopes(AZIMUTHS.path)
     for number, azimuth_scope in enumerate(scopes, start=1):
-        reference = run.value(REFERENCE.at(azimuth_scope), REFERENCE.value())
+        reference = run.value(REFERENCE.at(azimuth_scope) if azimuth_scope else FLAT_REFERENCE.at(), REFERENCE.value())
         for scope in run.loop_scopes(CONDITIONS.path.rsplit(".", 1)[-1], within=azimuth_scope):
             condition = _condition_of(run.bindings[scope])
             earlier = [s.figures for s in series if s.condition == condition]
             series.append(_series(run, len(series) + 1, scope, reference, inputs, number, earlier))
             members.setdefault(number, []).append(series[-1])
-    azimuths, separation = _separated(
-        [_azimuth(run, number, scope, members.get(number, []), inputs) for number, scope in enumerate(scopes, start=1)]
-    )
+    azimuths = [
+        _azimuth(run, number, scope, members.get(number, []), inputs) for number, scope in enumerate(scopes, start=1)
+    ]
+    separation = None
+    if not flat:
+        azimuths, separation = _separated(azimuths)
     grouped: dict[tuple[object, ...], list[Series]] = {}
     for s in series:
         grouped.setdefault(s.condition, []).append(s)
@@ -423,6 +448,7 @@ def stage2(run: StageRun) -> Stage2:
         largest([c.budget for c in conditions]),
         inputs.gyro_accuracy_arcsec,
         tuple(samplings),
+        flat,
     )
 
 
@@ -483,7 +509,8 @@ class Stage2Section(Section):
     title = "stage 2 section"
 
     def reads(self, procedure: Procedure) -> list[Reads]:
-        return [VERTICALITY, AZIMUTHS, HEAD, REFERENCE, CONDITIONS, DUS, SERIES, AZIMUTH, ERROR, CHECK]
+        reads = [VERTICALITY, AZIMUTHS, HEAD, REFERENCE, CONDITIONS, DUS, SERIES, AZIMUTH, ERROR, CHECK]
+        return _flat_reads(reads) if _flat(procedure) else reads
 
     def build(self, store: Store, run: StageRun) -> Stage2:
         return stage2(run)
