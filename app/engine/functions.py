@@ -43,6 +43,8 @@ class Function:
     """(a whole input, ``condition`` or ``run``): the function also gets, as ``<input>_earlier``, what
     that input's step produced in the earlier iterations of its loop — of the same condition (the loop's
     variables but the repeat) or all of them."""
+    numbered: bool = False
+    """It also gets, as ``iteration``, the number of its innermost loop's iteration (a Monte Carlo's seed)."""
 
 
 def _gravity(lat_deg: float, height_m: float = 0.0, model: str = "seed") -> dict[str, Any]:
@@ -292,10 +294,12 @@ def _stage3_error_budgets(
     zero_x_v: float = 0.0,
     zero_y_v: float = 0.0,
     axis_tilt_deg: float | None = None,
+    iteration: int = 1,
 ) -> dict[str, Any]:
     """The budgets of a stage-3 position's errors of Ψ, Θ and Φ as its protocol prints them
-    (`error_budgets.position_budgets`): Ψ's the GUM's linear one (the protocol checks it against the
-    Monte Carlo), the εN noise pooled over the run's series so far."""
+    (`error_budgets.position_budgets`), the εN noise pooled over the run's series so far. Ψ's U is the
+    one the protocol reports: the GUM's where the Monte Carlo (seeded with the position's number, as
+    the protocol seeds it) validates it, else the Monte Carlo's (``psi_method``); its u is then U/k."""
 
     def reading(fields: Mapping[str, Any]) -> error_budgets.Reading:
         n = fields.get("n")
@@ -318,8 +322,14 @@ def _stage3_error_budgets(
         series=figures,
         pooled=error_budgets.pooled_noise([*map(error_budgets.SeriesFigures.of, series_earlier), figures]),
     )
+    psi = error_budgets.psi_evaluation(found.psi_inputs, error_budgets.PSI_SEED + iteration)
+    figures = _budget_figures(psi.budget if psi is not None else None, "psi")
+    if psi is not None:
+        figures["psi_expanded_u_deg"] = psi.expanded_u_deg
+        figures["psi_u_deg"] = psi.expanded_u_deg / psi.budget.k if psi.method == "mc" else psi.budget.combined_u
     return {
-        **_budget_figures(found.psi.budget if found.psi is not None else None, "psi"),
+        **figures,
+        "psi_method": psi.method if psi is not None else None,
         **_budget_figures(found.theta, "theta"),
         **_budget_figures(found.phi, "phi"),
     }
@@ -429,10 +439,11 @@ FUNCTIONS: dict[str, Function] = {
                 "zero_y_v": "V",
                 "axis_tilt_deg": "deg",
             },
-            {**_figures("psi_"), **_figures("theta_"), **_figures("phi_")},
+            {**_figures("psi_"), "psi_method": "", **_figures("theta_"), **_figures("phi_")},
             frozenset({"zero_x_v", "zero_y_v", "axis_tilt_deg"}),
             whole=frozenset({"series", "uncertainty", "u_x", "u_y"}),
             pools=("series", "run"),
+            numbered=True,
         ),
         Function("level_azimuth", _level_azimuth, {"eps_n_deg": "deg"}, {"psi_deg": "deg"}),
         Function("angle_error", _angle_error, {"computed_deg": "deg", "reference_deg": "deg"}, {"error_deg": "deg"}),

@@ -28,9 +28,8 @@ LABELS: dict[str, dict[str, str]] = {
             "мог объединить прогон, вынося решение; A — амплитуда ДУС каждой серии."
         ),
         "verdict_u_note": (
-            "Решения вынесены во время прогона с U линейного бюджета (GUM, k по Стьюденту), который здесь "
-            "напечатан; где метод Монте-Карло с ним не согласился (отмечены «МК»), показано U Монте-Карло, "
-            "а решение вынесено с U GUM ({positions})."
+            "Решения вынесены во время прогона с напечатанным здесь U: линейного бюджета (GUM), а где метод "
+            "Монте-Карло с ним не согласился (отмечены «МК») — Монте-Карло; прогон вычислял оба так же, как протокол."
         ),
         "stage2_budget_note": (
             "Каждая серия оценена во время прогона с напечатанным U: составляющая εN — гармоническая "
@@ -78,9 +77,8 @@ LABELS: dict[str, dict[str, str]] = {
             "pool it when it judged the position; A the rate sensor (ДУС) amplitude of each series."
         ),
         "verdict_u_note": (
-            "The verdicts were made during the run with the linear budget's U (GUM, Student's k) printed "
-            "here; where the Monte Carlo disagreed with it (marked MC), the U shown is the Monte Carlo's and "
-            "the verdict used the GUM's U ({positions})."
+            "The verdicts were made during the run with the U printed here: the linear budget's (GUM), or where "
+            "the Monte Carlo disagreed with it (marked MC) the Monte Carlo's; the run evaluated both as the protocol does."
         ),
         "stage2_budget_note": (
             "Each series was judged during the run with the U printed: its εN term is the series' harmonic fit, "

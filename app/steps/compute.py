@@ -66,6 +66,8 @@ def run(occurrence: Occurrence, ctx: Context) -> Outcome:
     if function.pools is not None:
         pooled, over = function.pools
         inputs[f"{pooled}_earlier"] = ctx.values.earlier(occurrence, spec["inputs"][pooled].name, over == "condition")
+    if function.numbered:
+        inputs["iteration"] = occurrence.loops[-1].index if occurrence.loops else 1
     try:
         outputs = function.run(**inputs)
     except Refused as refusal:

@@ -101,9 +101,12 @@ def test_stage3_judges_its_position_with_the_protocols_u_at_the_limits_edge(tmp_
     for angle, check in found.items():
         assert check["expanded_uncertainty"] is not None, angle
         budget = position.budgets[angle]
-        assert budget is not None and budget.expanded_u == check["expanded_uncertainty"], angle
-        assert budget.k == check["coverage_factor"], angle
+        assert budget is not None and budget.k == check["coverage_factor"], angle
         assert position.angles[angle].judged_u_deg == check["expanded_uncertainty"]
+        # the U the protocol prints: Ψ's the GUM's or, where it disagrees, the Monte Carlo's (U/k·k)
+        printed = position.angles[angle].expanded_u_deg
+        assert check["expanded_uncertainty"] == pytest.approx(printed, rel=1e-12, abs=0.0), angle
+    assert position.psi is not None and position.psi.validation is not None  # the run's Monte Carlo, checked
     psi = found["psi"]
     edge = {**wide, "psi_tolerance_deg": abs(psi["value"]) + psi["expanded_uncertainty"] / 2}
     at_edge_guarded = checks(store, run(store, tmp_path, guarded("stage3_kpa5", tmp_path), edge, 3))

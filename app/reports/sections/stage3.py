@@ -155,15 +155,6 @@ class Stage3:
         return any(a.judged_u_deg is not None for p in self.positions for a in p.angles.values())
 
     @property
-    def judged_by_gum(self) -> list[int]:
-        """The positions whose Ψ the protocol reports with the Monte Carlo's U and the run judged with the GUM's."""
-        return [
-            p.index
-            for p in self.positions
-            if p.psi is not None and p.psi.method == "mc" and p.angles["psi"].judged_u_deg is not None
-        ]
-
-    @property
     def pooled_used(self) -> bool:
         """Some position's Ψ budget takes its εN term from the pooled noise."""
         return any(row.name == "eps_n_pooled" for p in self.positions if p.psi is not None for row in p.psi.budget.rows)
