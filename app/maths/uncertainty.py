@@ -12,7 +12,7 @@ normal expanded uncertainty U with its k gives U/k; their degrees of freedom are
 given (GUM G.4.2).
 
 The stage-2 helper builds the budget of the azimuth error (computed − gyrocompass), angles in degrees
-with the arc-minute figures beside them; stage 3's budgets are app.reports.budgets' (the computed tilt's
+with the arc-minute figures beside them; stage 3's budgets are app.maths.error_budgets' (the computed tilt's
 inputs through `tilt_sensitivities`, Ψ through app.maths.psi_uncertainty).
 """
 

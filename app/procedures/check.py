@@ -3,7 +3,8 @@
 Every reference must name something already produced at that point of the procedure: a parameter,
 the site (`$site.latitude_deg`, `$site.g_ms2`, `$site.height_m`), the device's stage-1 calibration
 (`$calibration.accel_x_scale_v_per_ms2`, …: app.calibration_chain), a hand-read instrument's stated
-accuracy as a standard uncertainty (`$accuracy.quadrant_u_deg`, …: app.station.accuracy_u_deg), a loop
+accuracy as a standard uncertainty (`$accuracy.quadrant_u_deg`, …: app.station.accuracy_u_deg), the
+figures of a run's budgets (`$uncertainty`, whole, for a budget step: app.maths.error_budgets), a loop
 variable in scope, or a value of an earlier step. A loop's values stay inside the loop.
 """
 

@@ -18,7 +18,7 @@ from app.storage.store import Store
 
 BudgetListing = tuple[Budget | None, str] | tuple[Budget | None, str, Any]
 """A budget a protocol lists in full, what it is of, and optionally its Monte Carlo validation
-(`app.reports.budgets.PsiEvaluation`), which the template prints beside it."""
+(`app.maths.error_budgets.PsiEvaluation`), which the template prints beside it."""
 
 
 @dataclass(frozen=True)
