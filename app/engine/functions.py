@@ -323,12 +323,12 @@ def _stage3_error_budgets(
         pooled=error_budgets.pooled_noise([*map(error_budgets.SeriesFigures.of, series_earlier), figures]),
     )
     psi = error_budgets.psi_evaluation(found.psi_inputs, error_budgets.PSI_SEED + iteration)
-    figures = _budget_figures(psi.budget if psi is not None else None, "psi")
+    psi_figures = _budget_figures(psi.budget if psi is not None else None, "psi")
     if psi is not None:
-        figures["psi_expanded_u_deg"] = psi.expanded_u_deg
-        figures["psi_u_deg"] = psi.expanded_u_deg / psi.budget.k if psi.method == "mc" else psi.budget.combined_u
+        psi_figures["psi_expanded_u_deg"] = psi.expanded_u_deg
+        psi_figures["psi_u_deg"] = psi.expanded_u_deg / psi.budget.k if psi.method == "mc" else psi.budget.combined_u
     return {
-        **figures,
+        **psi_figures,
         "psi_method": psi.method if psi is not None else None,
         **_budget_figures(found.theta, "theta"),
         **_budget_figures(found.phi, "phi"),
