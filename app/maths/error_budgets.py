@@ -574,26 +574,6 @@ def stage2_error_budget(inputs: StationInputs, series: SeriesFigures, pooled: Po
         return None
 
 
-def stage2_series_budget(
-    inputs: StationInputs, eps_u_deg: float | None, eps_pairs: int | None, harmonic_readings: int | None = None
-) -> Budget | None:
-    """One series' azimuth error: its εN dispersion (the comparator's over its pairs, or the harmonic
-    fit's over its ``harmonic_readings`` when that is the εN reported) and the gyrocompass."""
-    if eps_u_deg is None or (eps_pairs is None and harmonic_readings is None):
-        return None
-    try:
-        return budget_for_stage2_azimuth(
-            eps_u_deg,
-            eps_pairs or 0,
-            inputs.gyro_accuracy_arcsec or 0.0,
-            harmonic_readings=harmonic_readings,
-            gyro_distribution=inputs.gyro_distribution,
-            k=COVERAGE,
-        )
-    except ValueError:
-        return None
-
-
 def stage2_mean_budget(
     inputs: StationInputs,
     eps_u_deg: Sequence[float],

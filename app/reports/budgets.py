@@ -25,7 +25,6 @@ from app.maths.error_budgets import psi_evaluation as psi_evaluation
 from app.maths.error_budgets import psi_inputs as psi_inputs
 from app.maths.error_budgets import stage2_error_budget as stage2_error_budget
 from app.maths.error_budgets import stage2_mean_budget as stage2_mean_budget
-from app.maths.error_budgets import stage2_series_budget as stage2_series_budget
 from app.maths.error_budgets import tilt_error_budget as tilt_error_budget
 from app.maths.error_budgets import tilt_terms as tilt_terms
 from app.maths.error_budgets import uncertainty_values as uncertainty_values

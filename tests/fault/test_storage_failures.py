@@ -75,7 +75,7 @@ def test_the_run_ends_clearly_and_nothing_stored_is_lost(tmp_path: Path, how: st
             info = store.show_run(run_id)
             paths = [s["path"] for s in info["steps"] if s["superseded_by"] is None]
     assert result.status == "passed"
-    assert len(paths) == len(set(paths)) == 2 + 3 * 12  # ambient, mount, 3 positions
+    assert len(paths) == len(set(paths)) == 2 + 3 * 13  # ambient, mount, 3 positions
     # stopped in the middle of a position: it was run again from its first step
     group, _, _ = stored[-1].partition(".")
     done_in_group = [path for path in stored if path.startswith(f"{group}.")]

@@ -13,7 +13,7 @@ from app.errors import NpoError
 from app.maths.uncertainty import coverage_factor
 from app.procedures.loader import load
 from app.reports import registry
-from app.reports.budgets import StationInputs, budget_inputs, stage2_mean_budget, stage2_series_budget
+from app.reports.budgets import SeriesFigures, StationInputs, budget_inputs, stage2_error_budget, stage2_mean_budget
 from app.reports.runs import stage_run_ids
 from app.storage.store import Store
 from drivers.operator import ScriptedOperator
@@ -21,9 +21,9 @@ from drivers.operator import ScriptedOperator
 INPUTS = StationInputs(gyro_accuracy_arcsec=10.0, psi_vernier_arcmin=3.0, tilt_vernier_arcmin=6.0)
 
 
-def test_stage2_series_budget_by_hand() -> None:
+def test_stage2_error_budget_by_hand() -> None:
     # εN: u = 0.01° over 4 pairs (ν = 3), c = −1; gyrocompass ±10″ rectangular: 10/3600/√3 = 0.0016038°.
-    budget = stage2_series_budget(INPUTS, 0.01, 4)
+    budget = stage2_error_budget(INPUTS, SeriesFigures(u_deg=0.01, pairs=4), None)
     assert budget is not None
     u_gyro = 10.0 / 3600.0 / math.sqrt(3.0)
     assert budget.row("gyrocompass").u == pytest.approx(0.0016038, abs=1e-7)
@@ -49,7 +49,7 @@ def test_the_gyrocompass_enters_as_its_certificate_states_it(tmp_path) -> None:
     )
     inputs = budget_inputs(load_station(station))
     assert inputs.gyro_distribution == "normal"
-    budget = stage2_series_budget(inputs, 0.01, 4)
+    budget = stage2_error_budget(inputs, SeriesFigures(u_deg=0.01, pairs=4), None)
     assert budget is not None
     row = budget.row("gyrocompass")
     assert (row.distribution, row.divisor, row.u) == ("normal", 1.0, pytest.approx(10.0 / 3600.0))

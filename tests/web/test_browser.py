@@ -110,7 +110,7 @@ def test_a_short_stage3_run_from_start_to_protocol(console: Server, page: Any, s
     )
     room(page)
     wait_key(page, "instruction.mount")
-    assert "Step 2 of 26" in page.inner_text("#panel-status")
+    assert "Step 2 of 28" in page.inner_text("#panel-status")
     page.click("#answer-yes")
     wait_key(page, "stand.set", "Ψ = 0°")
     page.click("#answer-yes")

@@ -40,7 +40,7 @@ def test_sigterm_stops_the_console_and_its_run_which_another_console_resumes(tmp
         page.wait_for_url(re.compile(r"/runs/\d+$"))
         run_id = int(page.url.rsplit("/", 1)[1])
         deadline = time.monotonic() + 60
-        while counted(db) < 2 + 12 + 6 and time.monotonic() < deadline:  # into the second position's series
+        while counted(db) < 2 + 13 + 6 and time.monotonic() < deadline:  # into the second position's series
             time.sleep(0.01)
         first.process.send_signal(signal.SIGTERM)
         assert first.process.wait(40) == 143, "".join(first.output)
@@ -68,5 +68,5 @@ def test_sigterm_stops_the_console_and_its_run_which_another_console_resumes(tmp
     with Store(db) as store:
         info = store.show_run(run_id)
         states = store.final_states(run_id)
-    assert info["status"] == "passed" and set(states.values()) == {"passed"} and len(states) == 2 + 3 * 12
+    assert info["status"] == "passed" and set(states.values()) == {"passed"} and len(states) == 2 + 3 * 13
     assert [(r["group_path"], r["interrupted"]) for r in info["restarts"]] == [("positions[2]", last["path"])]
