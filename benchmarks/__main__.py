@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import logging
 import sys
 import time
 import traceback
@@ -33,8 +34,7 @@ MODULES: tuple[str, ...] = (
     "demo",  # the whole demo campaign
     "lab",  # a lab's server: forwarding a journal against a bare psycopg load; a step's write, server vs SQLite
 )
-"""The benchmark modules, in the order they run. Planned: engine (vs OpenHTF), ingest, history query,
-report rendering, estimators, demo."""
+"""The benchmark modules, in the order they run."""
 
 HERE = Path(__file__).resolve().parent
 RESULTS_JSON = HERE / "results.json"
@@ -125,6 +125,9 @@ def main(argv: list[str] | None = None) -> int:
     unknown = [name for name in args.modules if name not in MODULES]
     if unknown:
         parser.error(f"no benchmark module {', '.join(unknown)}; the modules are {', '.join(MODULES)}")
+    # The output is the figures: a library's log lines (pymodbus's above all, which with no handler set
+    # up reach stderr through logging's last resort) are not, and a failure has its traceback.
+    logging.getLogger().addHandler(logging.NullHandler())
     machine = machine_info()
     print(f"machine: {machine_text(machine)}", flush=True)
     ran: dict[str, tuple[list[Figure], float]] = {}

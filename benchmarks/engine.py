@@ -4,11 +4,18 @@ Both run 1,000 steps that do almost nothing else: ours a procedure of `compute` 
 (a loop of 500 rows, each with one of each) against a real SQLite file; OpenHTF 1.6 a test of
 1,000 phases, each with one measurement and a limit. What is left is what each executive costs
 per step. OpenHTF is a benchmark extra (`pip install -e '.[bench]'`, which `make bench` does).
+
+Wall time, since OpenHTF's cost is mostly waiting (each phase runs in a thread of its own: about
+0.5 ms of CPU in 1 ms a phase), and on a shared machine wall time follows its load: the two run
+in `PAIRS` pairs, one after the other, the order alternating, and the figure is the median of the
+pairs' ratios. A pair shares the machine's load of its second; the best of each side taken apart
+(as before) compared moments of different load, and a burst during our three runs once gave 0.23.
 """
 
 from __future__ import annotations
 
 import logging
+import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -16,6 +23,8 @@ from pathlib import Path
 from benchmarks.common import Figure
 
 STEPS = 1000
+PAIRS = 7
+TARGET = 0.2
 
 
 def _procedure_text(steps: int) -> str:
@@ -70,7 +79,9 @@ def engine_step_s(steps: int = STEPS) -> float:
 
 def openhtf_phase_s(phases: int = STEPS) -> float:
     import openhtf as htf
+    from openhtf.util import console_output
 
+    console_output.CLI_QUIET = True  # its banner ("test: openhtf_test  outcome: PASS") is not a figure
     logging.disable(logging.CRITICAL)
     try:
 
@@ -87,45 +98,52 @@ def openhtf_phase_s(phases: int = STEPS) -> float:
 
 
 def run() -> list[Figure]:
-    engine = min(engine_step_s() for _ in range(3))
-    figures = [
-        Figure(
-            "engine_step_ms",
-            engine * 1e3,
-            "ms",
-            "engine time per step, each step committed",
-            note=f"{STEPS} compute/check steps, SQLite WAL",
-        )
-    ]
     try:
-        openhtf = min(openhtf_phase_s() for _ in range(3))
+        import openhtf  # noqa: F401
     except ImportError:
-        figures.append(
+        return [
+            _engine_figure([engine_step_s() for _ in range(PAIRS)]),
             Figure(
                 "openhtf_phase_ms",
                 float("nan"),
                 "ms",
                 "OpenHTF 1.6 time per phase",
                 note="openhtf is not installed: pip install -e '.[bench]'",
-            )
-        )
-        return figures
-    ratio = engine / openhtf
-    figures += [
+            ),
+        ]
+    engines, openhtfs = [], []
+    for pair in range(PAIRS):
+        sides = [(engines, engine_step_s), (openhtfs, openhtf_phase_s)]
+        for times, measure in sides if pair % 2 == 0 else sides[::-1]:  # no order bias
+            times.append(measure())
+    ratios = [e / o for e, o in zip(engines, openhtfs, strict=True)]
+    ratio = statistics.median(ratios)
+    return [
+        _engine_figure(engines),
         Figure(
             "openhtf_phase_ms",
-            openhtf * 1e3,
+            statistics.median(openhtfs) * 1e3,
             "ms",
             "OpenHTF 1.6 time per phase",
-            note=f"{STEPS} phases, one measurement with a limit each",
+            note=f"{STEPS} phases, one measurement with a limit each; the median of {PAIRS} runs",
         ),
         Figure(
             "engine_vs_openhtf",
             ratio,
             "",
-            "engine per-step time ÷ OpenHTF per-phase time, one run",
-            target="≤ 0.2",
-            met=ratio <= 0.2,
+            f"engine per-step time ÷ OpenHTF per-phase time, the median of {PAIRS} pairs run one after the other",
+            target=f"≤ {TARGET:g}",
+            met=ratio <= TARGET,
+            note=f"the pairs' ratios {min(ratios):.3f}…{max(ratios):.3f}",
         ),
     ]
-    return figures
+
+
+def _engine_figure(times_s: list[float]) -> Figure:
+    return Figure(
+        "engine_step_ms",
+        statistics.median(times_s) * 1e3,
+        "ms",
+        "engine time per step, each step committed",
+        note=f"{STEPS} compute/check steps, SQLite WAL; the median of {len(times_s)} runs",
+    )

@@ -45,7 +45,9 @@ MAX_TURNS = 100_000
 @dataclass(frozen=True)
 class TransportCondition:
     """One setting of the bench for the series (units in the names); ``reading_memory`` is the
-    voltmeter's (512: a 34401A, 10,000: a 34461A)."""
+    voltmeter's (512: a 34401A, 10,000: a 34461A). ``request_step_s`` puts the benches on the stepped
+    clock (`drivers.sim.bench`; ``time_scale`` is then ignored): the readings, taken on the pulses,
+    are the same whatever the step, and are then the same on every run, whatever the machine's load."""
 
     time_scale: float = 100.0
     speed_dps: float = 6.0
@@ -54,6 +56,12 @@ class TransportCondition:
     nplc: float = 1.0
     reading_memory: int = 10_000
     latency_s: float = 0.0005
+    request_step_s: float | None = None
+
+    @property
+    def clock(self) -> str:
+        """``stepped clock`` or ``100×``."""
+        return "stepped clock" if self.request_step_s is not None else f"{self.time_scale:g}×"
 
     @property
     def window_s(self) -> float:
@@ -237,6 +245,7 @@ def _bench_share(condition: TransportCondition, seed: int, azimuths: Sequence[fl
     bench = SimulatedBench(
         seed=seed,
         time_scale=condition.time_scale,
+        request_step_s=condition.request_step_s,
         trigger_latency_s=condition.latency_s,
         voltmeter_memory=condition.reading_memory,
     )
