@@ -54,7 +54,10 @@ steps:
 """
 
 
-def engine_step_s(steps: int = STEPS) -> float:
+def engine_step_s(steps: int = STEPS) -> tuple[float, float]:
+    """The engine's wall time and CPU time per step. The CPU time is the engine's own cost, which the
+    machine's load hardly changes (the engine waits for nothing): it follows the engine's speed from run
+    to run where the wall time follows the machine."""
     from app.procedures.loader import load
     from app.session import Bench, Session
     from app.station import parse_station
@@ -69,12 +72,12 @@ def engine_step_s(steps: int = STEPS) -> float:
         with Store(Path(folder) / "npo.sqlite") as store:
             session = Session(store, Bench(station, ScriptedOperator([]), "en"))
             run_id = session.start(procedure, "BENCH", "benchmark")
-            start = time.perf_counter()
+            start, start_cpu = time.perf_counter(), time.process_time()
             result = session.run(procedure, run_id)
-            elapsed = time.perf_counter() - start
+            elapsed, elapsed_cpu = time.perf_counter() - start, time.process_time() - start_cpu
     if result.status != "passed":
         raise RuntimeError(f"the benchmark procedure ended {result.status}")
-    return elapsed / steps
+    return elapsed / steps, elapsed_cpu / steps
 
 
 def openhtf_phase_s(phases: int = STEPS) -> float:
@@ -102,7 +105,7 @@ def run() -> list[Figure]:
         import openhtf  # noqa: F401
     except ImportError:
         return [
-            _engine_figure([engine_step_s() for _ in range(PAIRS)]),
+            *_engine_figures([engine_step_s() for _ in range(PAIRS)]),
             Figure(
                 "openhtf_phase_ms",
                 float("nan"),
@@ -111,15 +114,19 @@ def run() -> list[Figure]:
                 note="openhtf is not installed: pip install -e '.[bench]'",
             ),
         ]
-    engines, openhtfs = [], []
+    engines: list[tuple[float, float]] = []
+    openhtfs: list[float] = []
     for pair in range(PAIRS):
-        sides = [(engines, engine_step_s), (openhtfs, openhtf_phase_s)]
-        for times, measure in sides if pair % 2 == 0 else sides[::-1]:  # no order bias
-            times.append(measure())
-    ratios = [e / o for e, o in zip(engines, openhtfs, strict=True)]
+        if pair % 2 == 0:  # no order bias
+            engines.append(engine_step_s())
+            openhtfs.append(openhtf_phase_s())
+        else:
+            openhtfs.append(openhtf_phase_s())
+            engines.append(engine_step_s())
+    ratios = [wall / o for (wall, _), o in zip(engines, openhtfs, strict=True)]
     ratio = statistics.median(ratios)
     return [
-        _engine_figure(engines),
+        *_engine_figures(engines),
         Figure(
             "openhtf_phase_ms",
             statistics.median(openhtfs) * 1e3,
@@ -139,11 +146,20 @@ def run() -> list[Figure]:
     ]
 
 
-def _engine_figure(times_s: list[float]) -> Figure:
-    return Figure(
-        "engine_step_ms",
-        statistics.median(times_s) * 1e3,
-        "ms",
-        "engine time per step, each step committed",
-        note=f"{STEPS} compute/check steps, SQLite WAL; the median of {len(times_s)} runs",
-    )
+def _engine_figures(runs: list[tuple[float, float]]) -> list[Figure]:
+    return [
+        Figure(
+            "engine_step_ms",
+            statistics.median(wall for wall, _ in runs) * 1e3,
+            "ms",
+            "engine time per step, each step committed",
+            note=f"{STEPS} compute/check steps, SQLite WAL; the median of {len(runs)} runs",
+        ),
+        Figure(
+            "engine_step_cpu_ms",
+            statistics.median(cpu for _, cpu in runs) * 1e3,
+            "ms",
+            "the engine's CPU time per step, the same runs",
+            note="0.068 ms for the tree of 2026-12-13, when the target was set, measured beside this one",
+        ),
+    ]

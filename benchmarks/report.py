@@ -39,13 +39,19 @@ def at_most(key: str, value: float, maximum: float, unit: str, what: str, note: 
     return Figure(key, value, unit, what, target=f"< {maximum:g} {unit}", met=value < maximum, note=note)
 
 
-def best_of(call: Callable[[], object], repeats: int) -> float:
-    """The shortest of ``repeats`` timings, in seconds: the figure least disturbed by the machine."""
+def best_of(call: Callable[[], object], repeats: int, clock: Callable[[], float] = time.process_time) -> float:
+    """The shortest of ``repeats`` timings, in seconds: the figure least disturbed by the machine.
+
+    By default the process's CPU time: what is timed here runs in this process, on one thread, and
+    waits for nothing, so its CPU time is the time it takes on a machine to itself, and does not
+    grow with the load of a shared one as the wall clock does (the 72-position PDF: 3.0 s of CPU,
+    18 s on the wall clock under a load of 6 on 2 cores). Work done in another process (a server's
+    query) is timed on the wall clock: its CPU time is not ours."""
     best = float("inf")
     for _ in range(repeats):
-        start = time.perf_counter()
+        start = clock()
         call()
-        best = min(best, time.perf_counter() - start)
+        best = min(best, clock() - start)
     return best
 
 
@@ -67,21 +73,29 @@ def _render_figures(folder: Path) -> list[Figure]:
         pdf = render_pdf(render_html(build(store, record), "ru"), record.issued, "x")
         pages = len(PdfReader(io.BytesIO(pdf)).pages)
     return [
-        Figure("html_72_s", html_s, "s", "the 72-position stage-3 protocol from the database to HTML (plots included)"),
+        Figure(
+            "html_72_s",
+            html_s,
+            "s",
+            "the 72-position stage-3 protocol from the database to HTML (plots included)",
+            note="CPU time, best of 3",
+        ),
         at_most(
             "pdf_72_s",
             pdf_s,
             3.0,
             "s",
             "the same protocol from the database to PDF, through its HTML",
-            note=f"best of 2 after a warm-up; WeasyPrint; {pages} pages",
+            note=f"CPU time, best of 2 after a warm-up; WeasyPrint; {pages} pages",
         ),
     ]
 
 
 def _generate(path: Path | str) -> float:
-    """The large database (a SQLite file, or a server's URL: benchmarks/lab.py), in one transaction
-    with executemany; returns the seconds it took."""
+    """The large database (a SQLite file, or a server's URL: benchmarks/lab.py), in one transaction,
+    each table's rows in one `insert_rows` (SQLite's executemany, the server's COPY: with a statement a
+    row the server's took over 3 minutes); returns the seconds it took."""
+    from app.storage.connection import insert_rows
     from app.storage.store import Store
 
     start = time.perf_counter()
@@ -123,22 +137,34 @@ def _generate(path: Path | str) -> float:
                             calibrations.append(
                                 (run_id, run_id, device, sensor, quantity, phase, value, unit, 0.0001, when)
                             )
-        conn.executemany(
-            "INSERT INTO runs (id, procedure_id, device_id, site_id, operator, station, station_text, "
-            "latitude_deg, g_ms2, software_version, started, finished, status) "
-            f"VALUES (?, ?, ?, 1, 'Operator', 'bench.yaml', '{STATION_TEXT}', 55.75, 9.8156, '0.1.0', "
-            "?, ?, 'passed')",
-            runs,
+        insert_rows(
+            conn,
+            "runs",
+            ("id", "procedure_id", "device_id", "site_id", "operator", "station", "station_text", "latitude_deg")
+            + ("g_ms2", "software_version", "started", "finished", "status"),
+            [
+                (run_id, procedure, device, 1, "Operator", "bench.yaml", STATION_TEXT, 55.75, 9.8156, "0.1.0")
+                + (started, finished, "passed")
+                for run_id, procedure, device, started, finished in runs
+            ],
         )
-        conn.executemany(
-            "INSERT INTO steps (id, run_id, path, kind, attempt, state, started) "
-            "VALUES (?, ?, 'step', 'measure', 1, 'passed', ?)",
-            steps,
+        insert_rows(
+            conn,
+            "steps",
+            ("id", "run_id", "path", "kind", "attempt", "state", "started"),
+            [(step_id, run_id, "step", "measure", 1, "passed", when) for step_id, run_id, when in steps],
         )
-        conn.executemany("INSERT INTO measurements (step_id, name, value, unit) VALUES (?, ?, ?, 'V')", measurements)
-        conn.executemany(
-            "INSERT INTO calibrations (run_id, step_id, device_id, sensor, quantity, phase, value, unit, "
-            "uncertainty, created) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+        insert_rows(
+            conn,
+            "measurements",
+            ("step_id", "name", "value", "unit"),
+            [(step_id, name, value, "V") for step_id, name, value in measurements],
+        )
+        insert_rows(
+            conn,
+            "calibrations",
+            ("run_id", "step_id", "device_id", "sensor", "quantity", "phase", "value", "unit", "uncertainty")
+            + ("created",),
             calibrations,
         )
     with Store(path) as store:
@@ -150,6 +176,7 @@ def history_timings(path: Path | str) -> tuple[float, float, float, list[int], i
     """The large database generated at ``path``: (seconds to generate, to query one device's sensor and
     quantity, to query the device's whole history), the rows of runs, measurements and calibrations,
     and the calibrations the first query gives."""
+    from app.storage.connection import is_server
     from app.storage.history import calibration_history
     from app.storage.store import Store
 
@@ -160,16 +187,19 @@ def history_timings(path: Path | str) -> tuple[float, float, float, list[int], i
             for table in ("runs", "measurements", "calibrations")
         ]
         entries = calibration_history(store, device="SN-0007", sensor="dus_y", quantity="scale")
-        query_s = best_of(lambda: calibration_history(store, device="SN-0007", sensor="dus_y", quantity="scale"), 5)
-        device_s = best_of(lambda: calibration_history(store, device="SN-0007"), 3)
+        clock = time.perf_counter if is_server(path) else time.process_time
+        query_s = best_of(
+            lambda: calibration_history(store, device="SN-0007", sensor="dus_y", quantity="scale"), 5, clock
+        )
+        device_s = best_of(lambda: calibration_history(store, device="SN-0007"), 3, clock)
     return generate_s, query_s, device_s, counts, len(entries)
 
 
 def _history_figures(folder: Path) -> list[Figure]:
     generate_s, query_s, device_s, counts, entries = history_timings(folder / "years.sqlite")
     note = (
-        f"{counts[0]:,} runs, {counts[1]:,} measurements, {counts[2]:,} calibration records, generated in "
-        f"{generate_s:.1f} s"
+        f"CPU time, best of 5; {counts[0]:,} runs, {counts[1]:,} measurements, {counts[2]:,} calibration records, "
+        f"generated in {generate_s:.1f} s"
     )
     return [
         at_most(

@@ -4,6 +4,7 @@ or a lab's PostgreSQL server given by a ``postgresql://`` URL (`app.storage.serv
 from __future__ import annotations
 
 import contextlib
+import functools
 import logging
 import os
 import re
@@ -211,8 +212,7 @@ def insert_rows(conn: Connection, table: str, columns: Sequence[str], rows: Sequ
     if not rows:
         return
     if isinstance(conn, sqlite3.Connection):
-        marks = ", ".join("?" for _ in columns)
-        conn.executemany(f"INSERT INTO {table} ({', '.join(columns)}) VALUES ({marks})", rows)
+        conn.executemany(_insert_sql(table, tuple(columns), ""), rows)
     else:
         conn.copy_rows(table, columns, rows)
 
@@ -220,10 +220,16 @@ def insert_rows(conn: Connection, table: str, columns: Sequence[str], rows: Sequ
 def inserted_ids(conn: Connection, table: str, columns: Sequence[str], rows: Sequence[Sequence[Any]]) -> list[int]:
     """Many rows into one table, and their ids in the rows' order: on the server one pipelined
     ``executemany`` (a statement a row, sent without waiting for each answer)."""
-    sql = f"INSERT INTO {table} ({', '.join(columns)}) VALUES ({', '.join('?' for _ in columns)}) RETURNING id"
+    sql = _insert_sql(table, tuple(columns), " RETURNING id")
     if isinstance(conn, sqlite3.Connection):
         return [int(conn.execute(sql, row).fetchone()[0]) for row in rows]
     return conn.executemany_returning(sql, rows)
+
+
+@functools.lru_cache(maxsize=64)
+def _insert_sql(table: str, columns: tuple[str, ...], returning: str) -> str:
+    # a step's record makes a few of these: built afresh each time, their text was a measurable share of a step
+    return f"INSERT INTO {table} ({', '.join(columns)}) VALUES ({', '.join('?' for _ in columns)}){returning}"
 
 
 def begin(conn: Connection) -> None:

@@ -403,7 +403,10 @@ def histogram_plot(stage: Stage3, labels: Labels) -> str | None:
     if not any(errors.values()):
         return None
     with style():
-        figure = Figure(figsize=(WIDTH_IN, 2.0), layout="constrained")
+        # fixed margins, as for the errors plot: the constrained layout's extra drawing pass was a
+        # quarter of the protocol's plotting time
+        figure = Figure(figsize=(WIDTH_IN, 2.0))
+        figure.subplots_adjust(left=0.08, right=0.98, top=0.86, bottom=0.22, wspace=0.3)
         panels = figure.subplots(1, 3)
         for axes, angle in zip(panels, ANGLES):
             # one filled outline, not a rectangle a bin: the PDF renderer draws SVG node by node
