@@ -39,6 +39,8 @@ MODULES: tuple[str, ...] = (
 HERE = Path(__file__).resolve().parent
 RESULTS_JSON = HERE / "results.json"
 RESULTS_MD = HERE / "RESULTS.md"
+NOTES_MD = HERE / "NOTES.md"
+"""Written by hand: how each benchmark is measured and why, which RESULTS.md ends with."""
 
 
 def run_module(name: str) -> tuple[list[Figure], float, str | None]:
@@ -110,6 +112,8 @@ def markdown(results: dict[str, Any]) -> str:
         what = (d["what"] + (f" ({d['note']})" if d["note"] else "")).replace("|", "/")
         row = f"| `{key}` | {format_value(d['value'])} | {d['unit']} | {what} | {target} |"
         lines.append(row + (f" {machines[d['module']]} |" if per_row else ""))
+    if NOTES_MD.exists():
+        lines += ["", NOTES_MD.read_text(encoding="utf-8").rstrip()]
     return "\n".join(lines) + "\n"
 
 
