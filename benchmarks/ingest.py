@@ -1,11 +1,14 @@
 """Storing raw readings through the store against a bare `executemany` into the same table.
 
 The store commits a step's readings with the step in one transaction; what it may add over the
-bare insert is its own bookkeeping. Both write 200,000 readings into fresh files on the same disk.
+bare insert is its own bookkeeping. Both write 200,000 readings into fresh files on the same disk,
+in `ROUNDS` pairs, the order alternating; the figure is the median of the pairs' ratios (the best of
+each side apart, store always first, once gave 1.03 and, under a load of 8, 0.75).
 """
 
 from __future__ import annotations
 
+import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -13,6 +16,7 @@ from pathlib import Path
 from benchmarks.common import Figure
 
 READINGS = 200_000
+ROUNDS = 5
 
 
 def _through_store(folder: Path, values: list[float]) -> float:
@@ -75,18 +79,23 @@ def _bare(folder: Path, values: list[float]) -> float:
 def run() -> list[Figure]:
     values = [1.0 + 1e-6 * k for k in range(READINGS)]
     store_s, bare_s = [], []
-    for _ in range(3):
+    for round_number in range(ROUNDS):
         with tempfile.TemporaryDirectory() as folder:
-            store_s.append(_through_store(Path(folder), values))
-            bare_s.append(_bare(Path(folder), values))
-    ratio = min(bare_s) / min(store_s)
-    note = f"{READINGS / min(store_s):,.0f} readings/s through the store, {READINGS / min(bare_s):,.0f} bare"
+            sides = [(store_s, _through_store), (bare_s, _bare)]
+            for times, write in sides if round_number % 2 == 0 else sides[::-1]:  # no order bias
+                times.append(write(Path(folder), values))
+    ratios = [bare / store for bare, store in zip(bare_s, store_s, strict=True)]
+    ratio = statistics.median(ratios)
+    note = (
+        f"{READINGS / statistics.median(store_s):,.0f} readings/s through the store, "
+        f"{READINGS / statistics.median(bare_s):,.0f} bare (medians); the pairs' ratios {min(ratios):.3f}…{max(ratios):.3f}"
+    )
     return [
         Figure(
             "ingest_vs_bare",
             ratio,
             "",
-            "raw readings/s through the store ÷ a bare executemany",
+            f"raw readings/s through the store ÷ a bare executemany, the median of {ROUNDS} pairs",
             target="≥ 0.8",
             met=ratio >= 0.8,
             note=note,

@@ -7,13 +7,15 @@ station journals a run of `STEPS` steps (each with measurements and readings) wh
 be reached; its journal is then forwarded as a station forwards it (`BATCH` records to a server
 transaction: the receipts looked up, the steps inserted together, each table's rows in one ``COPY``, the
 receipts written), and the same rows are loaded bare (one transaction, ``executemany`` for the steps,
-``COPY`` for measurements and readings). Both are timed `ROUNDS` times, alternately, each into a
-database of its own, and the best of each is kept: the machine is shared, and a round can lose the
-processor to another process.
+``COPY`` for measurements and readings). Both are timed in `ROUNDS` pairs, the order alternating,
+each into a database of its own, and the figure is the median of the pairs' ratios: the machine is
+shared, and a round can lose the processor to another process (the best of each side apart, as
+before, compared moments of different load: 0.87 in one run, 0.70 and 0.77 in two under a load of 8).
 """
 
 from __future__ import annotations
 
+import statistics
 import sys
 import tempfile
 import time
@@ -131,8 +133,12 @@ def run() -> list[Figure]:
             nowhere = f"postgresql://postgres@/npo?host={folder}/no-server&port=1"
             with JournaledStore(Path(folder) / "journal.sqlite", nowhere, "bench-1") as journaled:
                 journal_s = _write_run(journaled)
-            forward_s = bare_s = float("inf")
-            for _ in range(ROUNDS):
+            forwards: list[float] = []
+            bares: list[float] = []
+            records = 0
+
+            def forwarded() -> float:
+                nonlocal records
                 with (
                     closing(connect(Path(folder) / "journal.sqlite")) as journal,
                     Store(cluster.new_database()) as store,
@@ -140,8 +146,14 @@ def run() -> list[Figure]:
                     journal.execute("UPDATE journal SET forwarded = NULL, server_id = NULL")  # all held again
                     start = time.perf_counter()
                     records = forward(journal, store)
-                    forward_s = min(forward_s, time.perf_counter() - start)
-                bare_s = min(bare_s, _bare(cluster.new_database()))
+                    return time.perf_counter() - start
+
+            for round_number in range(ROUNDS):
+                sides = [(forwards, forwarded), (bares, lambda: _bare(cluster.new_database()))]
+                for times, load in sides if round_number % 2 == 0 else sides[::-1]:  # no order bias
+                    times.append(load())
+            ratios = [bare / forward_s for forward_s, bare in zip(forwards, bares, strict=True)]
+            forward_s, bare_s = statistics.median(forwards), statistics.median(bares)
             with Store(Path(folder) / "direct.sqlite") as sqlite_store:
                 sqlite_s = _write_run(sqlite_store)
             with Store(cluster.new_database()) as server_store:
@@ -156,18 +168,18 @@ def run() -> list[Figure]:
         f"generated in {generate_s:.1f} s; the device's whole history {1e3 * device_s:.1f} ms"
     )
     rows = STEPS * (1 + MEASUREMENTS + READINGS)
-    ratio = bare_s / forward_s
+    ratio = statistics.median(ratios)
     return [
         Figure(
             "forward_vs_bare",
             ratio,
             "",
             "rows/s forwarding a station's journal to the server ÷ a bare psycopg load of the same rows "
-            f"(executemany and COPY, one transaction; best of {ROUNDS} each)",
+            f"(executemany and COPY, one transaction), the median of {ROUNDS} pairs",
             target="≥ 0.8",
             met=ratio >= 0.8,
             note=f"{records} records, {rows:,} rows, {BATCH} records a transaction: {rows / forward_s:,.0f} rows/s "
-            f"forwarded, {rows / bare_s:,.0f} bare",
+            f"forwarded, {rows / bare_s:,.0f} bare (medians); the pairs' ratios {min(ratios):.3f}…{max(ratios):.3f}",
         ),
         Figure(
             "server_history_query_ms",
