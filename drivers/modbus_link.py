@@ -28,6 +28,7 @@ from pymodbus.pdu import ModbusPDU
 
 from drivers.errors import DriverError
 from drivers.modbus_serial import LineSettings, SerialLine
+from drivers.texts import Said, render, said, verbatim
 
 _FC_READ_COILS, _FC_READ_HOLDING, _FC_READ_INPUT = 1, 3, 4
 _FC_WRITE_COIL, _FC_WRITE_REGISTER, _FC_WRITE_REGISTERS = 5, 6, 16
@@ -45,8 +46,10 @@ class NoReply(DriverError):
 class ExceptionReply(DriverError):
     """The unit answered with a Modbus exception (``code``)."""
 
-    def __init__(self, instrument: str, port: str, code: int, *, sent: str | None = None) -> None:
-        super().__init__(instrument, port, f"exception reply {code} ({_exception_name(code)})", sent=sent)
+    def __init__(self, instrument: str, port: str | Said, code: int, *, sent: str | None = None) -> None:
+        super().__init__(
+            instrument, port, said("driver.exception_reply", code=code, name=_exception_name(code)), sent=sent
+        )
         self.code = code
 
 
@@ -94,7 +97,8 @@ class ModbusLink:
             tcp_port = TCP_PORT if port is None else port
             if isinstance(tcp_port, bool) or not isinstance(tcp_port, int):
                 raise ValueError(f"{instrument}: with a host, port is the TCP port (a number), not {tcp_port!r}")
-            self.where = f"{host}:{tcp_port} unit {unit}"
+            self.where_said = said("driver.where_tcp", address=f"{host}:{tcp_port}", unit=unit)
+            self.where = render(self.where_said, "en")
             self._lock = threading.RLock()
             self._client = ModbusTcpClient(host, port=tcp_port, timeout=timeout_s, retries=0)
             return
@@ -109,12 +113,13 @@ class ModbusLink:
             self._line = SerialLine.attach(port, settings)
         except ValueError as error:
             raise ValueError(f"{instrument}: {error}") from None
-        self.where = f"{port} at {settings} unit {unit}"
+        self.where_said = said("driver.where_rtu", port=port, settings=str(settings), unit=unit)
+        self.where = render(self.where_said, "en")
         self._lock = self._line.lock
         self._client = self._line.client
 
-    def error(self, message: str, sent: str | None = None) -> DriverError:
-        return DriverError(self.instrument, self.where, message, sent=sent)
+    def error(self, message: str | Said, sent: str | None = None) -> DriverError:
+        return DriverError(self.instrument, self.where_said, message, sent=sent)
 
     def __enter__(self) -> Self:
         return self
@@ -156,8 +161,12 @@ class ModbusLink:
     def read_coils(self, address: int, count: int = 1) -> list[bool]:
         sent = f"read coils {address}-{address + count - 1}"
 
-        def check(response: ModbusPDU) -> str | None:
-            return None if len(response.bits) >= count else f"{len(response.bits)} coils for {count} asked"
+        def check(response: ModbusPDU) -> Said | None:
+            return (
+                None
+                if len(response.bits) >= count
+                else said("driver.garbled_coils", count=len(response.bits), asked=count)
+            )
 
         response = self._exchange(
             sent, _FC_READ_COILS, lambda c: c.read_coils(address, count=count, device_id=self.unit), check, retry=True
@@ -176,9 +185,9 @@ class ModbusLink:
         usually silent or answers ILLEGAL_FUNCTION, and neither is worth a second try."""
         sent = "read device identification (function 43/14, basic)"
 
-        def check(response: ModbusPDU) -> str | None:
+        def check(response: ModbusPDU) -> Said | None:
             information = getattr(response, "information", None)
-            return None if isinstance(information, dict) else "no identification objects"
+            return None if isinstance(information, dict) else said("driver.garbled_no_objects")
 
         response = self._exchange(
             sent,
@@ -200,9 +209,9 @@ class ModbusLink:
     def write_register(self, address: int, value: int, *, idempotent: bool, sent: str | None = None) -> None:
         sent = sent or f"write register {address} = {value}"
 
-        def check(response: ModbusPDU) -> str | None:
+        def check(response: ModbusPDU) -> Said | None:
             echoed = list(response.registers)
-            return None if echoed == [value] else f"echo {echoed} for {value}"
+            return None if echoed == [value] else said("driver.garbled_echo", echoed=str(echoed), value=value)
 
         self._exchange(
             sent,
@@ -215,10 +224,10 @@ class ModbusLink:
     def write_registers(self, address: int, values: list[int], *, idempotent: bool, sent: str | None = None) -> None:
         sent = sent or f"write registers {address}-{address + len(values) - 1} = {values}"
 
-        def check(response: ModbusPDU) -> str | None:
+        def check(response: ModbusPDU) -> Said | None:
             if (response.address, response.count) == (address, len(values)):
                 return None
-            return f"acknowledged {response.count} registers at {response.address}"
+            return said("driver.garbled_ack", count=response.count, address=response.address)
 
         self._exchange(
             sent,
@@ -232,9 +241,9 @@ class ModbusLink:
         """Set one coil; setting a coil is idempotent, so it is retried once."""
         sent = sent or f"write coil {address} = {int(value)}"
 
-        def check(response: ModbusPDU) -> str | None:
+        def check(response: ModbusPDU) -> Said | None:
             echoed = bool(response.bits[0]) if response.bits else None
-            return None if echoed == value else f"echo {echoed} for {value}"
+            return None if echoed == value else said("driver.garbled_echo", echoed=echoed, value=value)
 
         self._exchange(
             sent, _FC_WRITE_COIL, lambda c: c.write_coil(address, value, device_id=self.unit), check, retry=True
@@ -246,7 +255,7 @@ class ModbusLink:
         sent: str,
         function_code: int,
         request: Callable[[ModbusTcpClient | ModbusSerialClient], ModbusPDU],
-        check: Callable[[ModbusPDU], str | None],
+        check: Callable[[ModbusPDU], Said | None],
         *,
         retry: bool,
     ) -> ModbusPDU:
@@ -261,13 +270,13 @@ class ModbusLink:
                     self._client.close()
             assert isinstance(outcome, _Failure)  # every attempt failed, or the loop would have returned
             kind = NoReply if outcome.silent else DriverError
-            raise kind(self.instrument, self.where, outcome.reason, sent=sent)
+            raise kind(self.instrument, self.where_said, outcome.reason, sent=sent)
 
     def _attempt(
         self,
         function_code: int,
         request: Callable[[ModbusTcpClient | ModbusSerialClient], ModbusPDU],
-        check: Callable[[ModbusPDU], str | None],
+        check: Callable[[ModbusPDU], Said | None],
         sent: str,
     ) -> ModbusPDU | _Failure:
         """One try: the reply, or why there is none that can be used."""
@@ -277,40 +286,40 @@ class ModbusLink:
             self._line.begin(self.timeout_s)
         try:
             if not self._client.connect():
-                return _Failure(self._line.cannot_open() if self._line is not None else "cannot connect")
+                return _Failure(self._line.cannot_open() if self._line is not None else said("driver.cannot_connect"))
             response = request(self._client)
         except ModbusIOException as exc:
             if "decode" in exc.string.lower():
-                return _Failure(f"garbled reply ({exc.string})")
+                return _Failure(said("driver.garbled", detail=verbatim(exc.string, "en")))
             if self._line is not None:
                 return _Failure(self._line.silence_reason(self.unit, function_code, self.timeout_s), silent=True)
-            return _Failure(f"no reply within {self.timeout_s:g} s", silent=True)
+            return _Failure(said("driver.no_reply", seconds=f"{self.timeout_s:g}"), silent=True)
         except ConnectionException as exc:
-            return _Failure(f"connection lost ({exc.string})")
+            return _Failure(said("driver.connection_lost", detail=verbatim(exc.string, "en")))
         except ModbusException as exc:
-            return _Failure(f"communication failed ({exc.string})")
+            return _Failure(said("driver.communication_failed", detail=verbatim(exc.string, "en")))
         except OSError as exc:
-            return _Failure(f"communication failed ({exc})")
+            return _Failure(said("driver.communication_failed", detail=verbatim(str(exc), "en")))
         if response.isError():
-            raise ExceptionReply(self.instrument, self.where, getattr(response, "exception_code", 0), sent=sent)
+            raise ExceptionReply(self.instrument, self.where_said, getattr(response, "exception_code", 0), sent=sent)
         if response.function_code != function_code:
-            return _Failure(f"garbled reply: function code {response.function_code}, expected {function_code}")
+            return _Failure(said("driver.garbled_function", got=response.function_code, expected=function_code))
         if problem := check(response):
-            return _Failure(f"garbled reply: {problem}")
+            return _Failure(problem)
         return response
 
 
 class _Failure:
     """Why an attempt has no usable reply; ``silent`` when nothing usable arrived at all."""
 
-    def __init__(self, reason: str, *, silent: bool = False) -> None:
+    def __init__(self, reason: str | Said, *, silent: bool = False) -> None:
         self.reason, self.silent = reason, silent
 
 
-def _register_count(count: int) -> Callable[[ModbusPDU], str | None]:
-    def check(response: ModbusPDU) -> str | None:
+def _register_count(count: int) -> Callable[[ModbusPDU], Said | None]:
+    def check(response: ModbusPDU) -> Said | None:
         n = len(response.registers)
-        return None if n == count else f"{n} registers for {count} asked"
+        return None if n == count else said("driver.garbled_registers", count=n, asked=count)
 
     return check
 

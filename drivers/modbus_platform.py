@@ -42,6 +42,7 @@ from typing import Self
 from drivers.errors import DriverError
 from drivers.modbus_link import ModbusLink, float_to_registers, identify, registers_to_float
 from drivers.protocols import ComparatorEvent, Direction, SamplingLegs, SeriesProgress
+from drivers.texts import said
 
 RUN, DIRECTION, SPEED, EVENT_ACK, SAMPLE_STEP, TARGET = 0, 1, 2, 4, 5, 7
 ANGLE, TRAVEL, STATUS, EVENT_COUNT, EVENTS = 0, 2, 4, 5, 6
@@ -75,7 +76,7 @@ class SeriesError(DriverError):
     """A series failed; ``events`` holds the comparator events read before the failure."""
 
     def __init__(self, cause: DriverError, events: Iterable[ComparatorEvent]) -> None:
-        super().__init__(cause.instrument, cause.port, cause.reason, sent=cause.sent)
+        super().__init__(cause.instrument, cause.port_said, cause.reason_said, sent=cause.sent)
         self.events = list(events)
 
 
@@ -381,11 +382,9 @@ class ModbusPlatform:
         """
         status, events = self._poll()
         if status.fault:
-            raise self._link.error("the drive reports a fault (STATUS bit 2)", sent=_POLL_SENT)
+            raise self._link.error(said("driver.drive_fault"), sent=_POLL_SENT)
         if status.overflow:
-            raise self._link.error(
-                "the event FIFO overflowed (STATUS bit 3): comparator trips were lost", sent=_POLL_SENT
-            )
+            raise self._link.error(said("driver.fifo_overflow"), sent=_POLL_SENT)
         if events:
             numbered = [((status.first_event_seq + j) % SEQ_MODULUS, event) for j, event in enumerate(events)]
             fresh = [(seq, event) for seq, event in numbered if series.is_new(seq)]

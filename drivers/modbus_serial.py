@@ -29,6 +29,8 @@ from dataclasses import dataclass
 from pymodbus.client import ModbusSerialClient
 from pymodbus.framer import FramerRTU, FramerType
 
+from drivers.texts import Said, said
+
 PARITIES = {"N": "no parity", "E": "even parity", "O": "odd parity"}
 DATA_BITS = 8
 FAST_BAUDRATE = 19200
@@ -134,31 +136,23 @@ class SerialLine:
             self._quiet_from_s = max(self._quiet_from_s, now + self.settings.frame_gap_s)
         return data
 
-    def cannot_open(self) -> str:
+    def cannot_open(self) -> Said:
         """Why the port did not open (pymodbus only logs the reason)."""
         if not os.path.exists(self.port):
-            return "cannot open the serial port: no such device"
-        return "cannot open the serial port: in use by another program, or not permitted"
+            return said("driver.no_serial_port")
+        return said("driver.serial_port_busy")
 
-    def silence_reason(self, unit: int, function_code: int, timeout_s: float) -> str:
+    def silence_reason(self, unit: int, function_code: int, timeout_s: float) -> Said:
         """Why no usable reply came, from the bytes that did arrive during the exchange."""
         frames = [frame for frame in self._arrived if frame]
         if not frames:
-            return (
-                f"no reply within {timeout_s:g} s: unit {unit} is silent (its address, the wiring, "
-                f"or the line's settings {self.settings})"
-            )
+            return said("driver.silent_unit", seconds=f"{timeout_s:g}", unit=unit, settings=str(self.settings))
         frame = max(frames, key=len)
         shown = frame[:24].hex(" ") + (" …" if len(frame) > 24 else "")
         if len(frame) < 4 or FramerRTU.compute_CRC(frame[:-2]) != int.from_bytes(frame[-2:], "big"):
-            return (
-                f"a reply failing its CRC check ({shown}): noise on the line, a missing termination, "
-                f"or another baud rate or parity"
-            )
+            return said("driver.crc", frame=shown)
         if frame[0] != unit:
-            return (
-                f"the reply names unit {frame[0]}, not unit {unit} ({shown}): a unit answers to an address not its own"
-            )
+            return said("driver.foreign_unit", got=frame[0], unit=unit, frame=shown)
         if frame[1] & 0x7F != function_code:
-            return f"garbled reply: function code {frame[1]}, expected {function_code} ({shown})"
-        return f"garbled reply ({shown})"
+            return said("driver.garbled_function_frame", got=frame[1], expected=function_code, frame=shown)
+        return said("driver.garbled", detail=shown)

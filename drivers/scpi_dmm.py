@@ -67,6 +67,7 @@ from drivers.scpi_transport import (
     VisaTransport,
     WriteTimeout,
 )
+from drivers.texts import Said, said
 
 T = TypeVar("T")
 
@@ -152,7 +153,7 @@ class ScpiDmm:
         """The ``*IDN?`` reply: maker, model, serial number, firmware."""
         reply = self._with_reconnect(lambda: self._query("*IDN?"))
         if not reply.strip():
-            raise self._error("empty reply", "*IDN?")
+            raise self._error(said("driver.empty_reply"), "*IDN?")
         return reply
 
     def configure(self) -> None:
@@ -292,13 +293,15 @@ class ScpiDmm:
     def _parse_readings(self, reply: str, samples: int, command: str) -> list[float]:
         fields = reply.split(",")
         if len(fields) != samples:
-            raise self._error(f"garbled reply {_clip(reply)}: {len(fields)} values instead of {samples}", command)
+            raise self._error(
+                said("driver.garbled_count", reply=_clip(reply), count=len(fields), samples=samples), command
+            )
         for field in fields:
             if not _NUMBER.fullmatch(field):
-                raise self._error(f"garbled reply {_clip(reply)}: {field.strip()!r} is not a number", command)
+                raise self._error(said("driver.garbled_number", reply=_clip(reply), field=repr(field.strip())), command)
         volts = [float(field) for field in fields]
         if any(abs(value) >= OVERLOAD_V for value in volts):
-            raise self._error(f"overload: the input is beyond the {self.range_v:g} V range", command)
+            raise self._error(said("driver.overload", range_v=f"{self.range_v:g}"), command)
         return volts
 
     def _command(self, *commands: str, wait_s: float = 0.0) -> None:
@@ -317,14 +320,14 @@ class ScpiDmm:
             reply = self._read_line("SYST:ERR?", 0.0 if attempt else wait_s, _MAX_LINE_BYTES)
             match = _ERROR_REPLY.fullmatch(reply.strip())
             if match is None:
-                raise self._error(f"garbled reply {_clip(reply)} to the error query", "SYST:ERR?")
+                raise self._error(said("driver.garbled_error_query", reply=_clip(reply)), "SYST:ERR?")
             if int(match[1]) == 0:
                 break
             errors.append(f'{int(match[1]):+d} "{match[2]}"')
         else:
             raise self._error(f"the error queue does not empty: {'; '.join(errors[:3])} …", command)
         if errors:
-            raise self._error(f"instrument error {'; '.join(errors)}", command)
+            raise self._error(said("driver.instrument_error", errors="; ".join(errors)), command)
 
     def _query(self, command: str, *, wait_s: float = 0.0, max_bytes: int = _MAX_LINE_BYTES) -> str:
         self._send(command)
@@ -340,7 +343,7 @@ class ScpiDmm:
             port.write("".join(f"{command}\n" for command in commands).encode("ascii"))
         except WriteTimeout:
             self._stale = True
-            raise self._error(f"write timed out after {self.timeout_s:g} s", sent) from None
+            raise self._error(said("driver.write_timeout", seconds=f"{self.timeout_s:g}"), sent) from None
         except LinkLost as error:
             raise _LinkLost(sent, error) from error
 
@@ -391,7 +394,7 @@ class ScpiDmm:
         try:
             return line.decode("ascii").removesuffix("\r")
         except UnicodeDecodeError:
-            raise self._error(f"garbled reply {line!r}: not ASCII", command) from None
+            raise self._error(said("driver.garbled_ascii", reply=repr(line)), command) from None
 
     def _read_until_lf(self, port: Transport, command: str, silence_s: float, max_bytes: int) -> int:
         """Read into the receive buffer until it holds a LF; its index."""
@@ -399,12 +402,14 @@ class ScpiDmm:
         while (end := rx.find(b"\n", searched)) < 0:
             searched = len(rx)
             if searched > max_bytes:
-                raise self._error(f"garbled reply: {searched} bytes without a line end", command)
+                raise self._error(said("driver.garbled_no_end", count=searched), command)
             chunk = port.read_some()
             if not chunk:
                 if rx:
-                    raise self._error(f"incomplete reply {bytes(rx)!r}: no line end within {silence_s:g} s", command)
-                raise self._error(f"no reply within {silence_s:g} s", command)
+                    raise self._error(
+                        said("driver.incomplete", reply=repr(bytes(rx)), seconds=f"{silence_s:g}"), command
+                    )
+                raise self._error(said("driver.no_reply", seconds=f"{silence_s:g}"), command)
             rx += chunk
         return end
 
@@ -450,7 +455,7 @@ class ScpiDmm:
             raise self._error(f"the port is closed ({self._closed_why})")
         return self._port
 
-    def _error(self, message: str, sent: str | None = None) -> DriverError:
+    def _error(self, message: str | Said, sent: str | None = None) -> DriverError:
         return DriverError(self.name, self.where, message, sent=sent)
 
 

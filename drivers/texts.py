@@ -636,8 +636,147 @@ TEXTS: dict[str, dict[str, str]] = {
         "en": "the drive pulsed {pulses} times ({direction}), fewer than the {count} the voltmeter waited for",
     },
     "engine.skipped": {"ru": "{path}: {reason}", "en": "{path}: {reason}"},
+    # why a step stopped on an error or failed without a result (app.engine, app.steps): the run's record
+    # keeps the key, so a protocol in the other language says it in its own
+    "engine.missing_value": {
+        "ru": "{ref} нет: шаг, который даёт это значение, не завершён (не пройден или пропущен)",
+        "en": "{ref} is not available: the step that produces it did not finish (it failed or was skipped)",
+    },
+    "engine.cannot_include": {
+        "ru": "этот прогон не может выполнять вложенные методики",
+        "en": "this engine cannot run included procedures",
+    },
+    "engine.of": {"ru": "{what}: {reason}", "en": "{what}: {reason}"},
+    "solver.dus_signal_low": {
+        "ru": "амплитуда сигнала ДУС {amplitude} В меньше {multiple} × (гистерезис {hysteresis} В + шум {noise} В) "
+        "= {floor} В: срабатывания компаратора не дают надёжного εN",
+        "en": "the rate sensor (ДУС) signal's amplitude {amplitude} V is below {multiple} × (hysteresis {hysteresis} V "
+        "+ noise {noise} V) = {floor} V: the comparator's trips carry no reliable εN",
+    },
+    "solver.projection_low": {
+        "ru": "амплитуда ДУС показывает проекцию скорости вращения Земли на плоскость XY всего "
+        "{measured}·Ω_E = {measured_dph} °/ч, ниже порога {threshold}·Ω_E = {threshold_dph} °/ч: εN не несёт азимута",
+        "en": "the rate sensor (ДУС) amplitude shows an Earth-rate projection on the XY plane of only "
+        "{measured}·Ω_E = {measured_dph} °/h, below the threshold {threshold}·Ω_E = {threshold_dph} °/h: "
+        "εN carries no azimuth",
+    },
+    "solver.projection_mismatch": {
+        "ru": "Ψ = {psi}° даёт проекцию скорости вращения Земли {projection}·Ω_E, а амплитуда ДУС показывает "
+        "{measured}·Ω_E: входные данные не одного положения (проверьте Θ, Φ и масштаб ДУС)",
+        "en": "Ψ = {psi}° implies an Earth-rate projection of {projection}·Ω_E, but the rate sensor (ДУС) "
+        "amplitude shows {measured}·Ω_E: the inputs are not of one position (check Θ, Φ and the rate sensor (ДУС) scale)",
+    },
+    "series.cannot_sample_triggers": {
+        "ru": "{instrument} не может снимать отсчёты по внешним импульсам: укажите sampling: clock",
+        "en": "{instrument} cannot take readings on external triggers: use sampling: clock",
+    },
+    "series.no_sampling_output": {
+        "ru": "у привода платформы нет выхода импульсов отсчёта: укажите sampling: clock",
+        "en": "the platform drive has no sampling output: use sampling: clock",
+    },
+    # what an instrument's driver reports (drivers.errors.DriverError and the drivers that raise it)
+    "driver.error": {"ru": "{instrument} ({port}): {reason}{sent}", "en": "{instrument} on {port}: {reason}{sent}"},
+    "driver.sent": {"ru": " (отправлено: {sent})", "en": " after sending {sent}"},
+    "driver.where_tcp": {"ru": "{address}, адрес {unit}", "en": "{address} unit {unit}"},
+    "driver.where_rtu": {"ru": "{port}, {settings}, адрес {unit}", "en": "{port} at {settings} unit {unit}"},
+    "driver.no_reply": {"ru": "нет ответа за {seconds} с", "en": "no reply within {seconds} s"},
+    "driver.silent_unit": {
+        "ru": "нет ответа за {seconds} с: устройство с адресом {unit} молчит (его адрес, проводка "
+        "или настройки линии {settings})",
+        "en": "no reply within {seconds} s: unit {unit} is silent (its address, the wiring, "
+        "or the line's settings {settings})",
+    },
+    "driver.crc": {
+        "ru": "ответ не прошёл проверку CRC ({frame}): помехи на линии, нет терминатора "
+        "или другая скорость либо чётность",
+        "en": "a reply failing its CRC check ({frame}): noise on the line, a missing termination, "
+        "or another baud rate or parity",
+    },
+    "driver.foreign_unit": {
+        "ru": "ответил адрес {got}, а не {unit} ({frame}): устройство отвечает не на свой адрес",
+        "en": "the reply names unit {got}, not unit {unit} ({frame}): a unit answers to an address not its own",
+    },
+    "driver.incomplete": {
+        "ru": "неполный ответ {reply}: нет конца строки за {seconds} с",
+        "en": "incomplete reply {reply}: no line end within {seconds} s",
+    },
+    "driver.write_timeout": {"ru": "запись не завершилась за {seconds} с", "en": "write timed out after {seconds} s"},
+    "driver.empty_reply": {"ru": "пустой ответ", "en": "empty reply"},
+    "driver.garbled": {"ru": "искажённый ответ ({detail})", "en": "garbled reply ({detail})"},
+    "driver.garbled_count": {
+        "ru": "искажённый ответ {reply}: значений {count} вместо {samples}",
+        "en": "garbled reply {reply}: {count} values instead of {samples}",
+    },
+    "driver.garbled_number": {
+        "ru": "искажённый ответ {reply}: {field} — не число",
+        "en": "garbled reply {reply}: {field} is not a number",
+    },
+    "driver.garbled_ascii": {"ru": "искажённый ответ {reply}: не ASCII", "en": "garbled reply {reply}: not ASCII"},
+    "driver.garbled_no_end": {
+        "ru": "искажённый ответ: {count} байт без конца строки",
+        "en": "garbled reply: {count} bytes without a line end",
+    },
+    "driver.garbled_error_query": {
+        "ru": "искажённый ответ {reply} на запрос ошибок",
+        "en": "garbled reply {reply} to the error query",
+    },
+    "driver.garbled_function": {
+        "ru": "искажённый ответ: код функции {got} вместо {expected}",
+        "en": "garbled reply: function code {got}, expected {expected}",
+    },
+    "driver.garbled_function_frame": {
+        "ru": "искажённый ответ: код функции {got} вместо {expected} ({frame})",
+        "en": "garbled reply: function code {got}, expected {expected} ({frame})",
+    },
+    "driver.garbled_echo": {
+        "ru": "искажённый ответ: эхо {echoed} вместо {value}",
+        "en": "garbled reply: echo {echoed} for {value}",
+    },
+    "driver.garbled_coils": {
+        "ru": "искажённый ответ: катушек {count} вместо {asked}",
+        "en": "garbled reply: {count} coils for {asked} asked",
+    },
+    "driver.garbled_no_objects": {
+        "ru": "искажённый ответ: нет объектов идентификации",
+        "en": "garbled reply: no identification objects",
+    },
+    "driver.garbled_ack": {
+        "ru": "искажённый ответ: подтверждено регистров {count} с адреса {address}",
+        "en": "garbled reply: acknowledged {count} registers at {address}",
+    },
+    "driver.garbled_registers": {
+        "ru": "искажённый ответ: регистров {count} вместо {asked}",
+        "en": "garbled reply: {count} registers for {asked} asked",
+    },
+    "driver.exception_reply": {"ru": "ответ-исключение {code} ({name})", "en": "exception reply {code} ({name})"},
+    "driver.connection_lost": {"ru": "соединение потеряно ({detail})", "en": "connection lost ({detail})"},
+    "driver.communication_failed": {"ru": "обмен не удался ({detail})", "en": "communication failed ({detail})"},
+    "driver.no_serial_port": {
+        "ru": "последовательный порт не открывается: нет такого устройства",
+        "en": "cannot open the serial port: no such device",
+    },
+    "driver.serial_port_busy": {
+        "ru": "последовательный порт не открывается: занят другой программой или нет прав",
+        "en": "cannot open the serial port: in use by another program, or not permitted",
+    },
+    "driver.cannot_connect": {"ru": "нет соединения", "en": "cannot connect"},
+    "driver.overload": {
+        "ru": "перегрузка: входное напряжение за пределами диапазона {range_v} В",
+        "en": "overload: the input is beyond the {range_v} V range",
+    },
+    "driver.instrument_error": {"ru": "ошибка прибора {errors}", "en": "instrument error {errors}"},
+    "driver.drive_fault": {
+        "ru": "привод сообщает о неисправности (бит 2 регистра STATUS)",
+        "en": "the drive reports a fault (STATUS bit 2)",
+    },
+    "driver.fifo_overflow": {
+        "ru": "очередь событий переполнена (бит 3 регистра STATUS): срабатывания компаратора потеряны",
+        "en": "the event FIFO overflowed (STATUS bit 3): comparator trips were lost",
+    },
     # the operator's words in a record said again (`render`)
     "said.operator": {"ru": "«{words}» (слова оператора)", "en": "“{words}” (the operator's words)"},
+    # a message in its own words (an unexpected exception's) said in the other language (`render`)
+    "said.untranslated": {"ru": "«{words}» (сообщение без перевода)", "en": "“{words}” (the message untranslated)"},
     # an instrument's identity as a protocol shows it (`identity`)
     "identity.manual": {"ru": "ручное средство: {kind}", "en": "manual: {kind}"},
     "identity.simulator": {"ru": "симулятор: {kind}", "en": "simulator: {kind}"},
@@ -843,8 +982,10 @@ def operator_words(words: str) -> Said:
     return {"operator": words}
 
 
-def verbatim(message: str) -> Said:
-    return {"verbatim": message}
+def verbatim(message: str, lang: str | None = None) -> Said:
+    """A message in its own words; ``lang``, the language it is in (an unexpected exception's English),
+    has `render` mark it where it is said in the other."""
+    return {"verbatim": message, "lang": lang} if lang else {"verbatim": message}
 
 
 def render(what: Said | list[Said], lang: str, *, marked: bool = False) -> str:
@@ -855,6 +996,9 @@ def render(what: Said | list[Said], lang: str, *, marked: bool = False) -> str:
     if "operator" in what:
         return text("said.operator", lang, words=what["operator"]) if marked else str(what["operator"])
     if "verbatim" in what:
+        own = what.get("lang")
+        if marked and own and language(own) != language(lang):
+            return text("said.untranslated", lang, words=what["verbatim"])
         return str(what["verbatim"])
     if "term" in what:
         return term(what["term"][0], what["term"][1], lang)

@@ -26,7 +26,7 @@ from app.engine.plan import Occurrence, expand
 from app.engine.values import MissingValue, Values, from_measurements, to_measurements
 from app.errors import NpoError
 from app.procedures.model import Procedure
-from app.steps.kind import Context, Outcome
+from app.steps.kind import Context, Outcome, ended_on
 from app.steps.registry import KINDS
 from app.storage.store import StepRecord, Store, count_states, now_iso
 from drivers.errors import DriverError
@@ -190,7 +190,7 @@ class Engine:
 
     def _run_child(self, occurrence: Occurrence) -> str:
         if self.run_child is None:
-            raise MissingValue("this engine cannot run included procedures")
+            raise MissingValue(said("engine.cannot_include"))
         return self.run_child(occurrence, self)
 
     def _restore(self, occurrence: Occurrence, step_id: int) -> None:
@@ -258,10 +258,10 @@ class Engine:
                 prompt = self._text("engine.on_error", step=self._title(occurrence), error=record.error)
                 choice = self._decide(occurrence, "on_error", prompt, ("retry", "skip", "abort"))
                 if choice == "retry":
-                    self._log("retry", said("engine.retried", path=path, why=verbatim(record.error)), step_id)
+                    self._log("retry", said("engine.retried", path=path, why=erred(record)), step_id)
                     continue
                 if choice == "skip":
-                    self._skip(index, occurrence, verbatim(record.error))
+                    self._skip(index, occurrence, erred(record))
                     return
                 raise RunAborted(self._text("engine.aborted_error", path=path, error=record.error))
             if record.state == "failed":
@@ -270,11 +270,7 @@ class Engine:
                     raise RunAborted(self._text("engine.aborted_check", path=path))
                 if policy == "ask":
                     why_said = (
-                        verbatim(record.error)
-                        if record.error
-                        else noted(record)
-                        if record.note
-                        else said("engine.step_failed")
+                        erred(record) if record.error else noted(record) if record.note else said("engine.step_failed")
                     )
                     why = render(why_said, self.lang)
                     prompt = self._text("engine.on_fail", step=self._title(occurrence), why=why)
@@ -315,9 +311,9 @@ class Engine:
             return Outcome(StepRecord("aborted", note=note, note_said=note_said), operator_gone=True)
         except DriverError as error:
             events = [(e.direction, e.slope, e.angle_deg) for e in getattr(error, "events", ()) or ()]
-            return Outcome(StepRecord("error", error=str(error), events=events))
+            return ended_on("error", error.said, self.lang, events=events)
         except MissingValue as error:
-            return Outcome(StepRecord("failed", error=str(error)))
+            return ended_on("failed", error.said, self.lang)
 
     def _checkpoint_between_steps(self, index: int, occurrence: Occurrence) -> str | None:
         request = self.controls.take()
@@ -413,3 +409,8 @@ class Engine:
 def noted(record: StepRecord) -> Said:
     """What a record's note says: as recorded (`drivers.texts.recorded`), else its text."""
     return json.loads(record.note_said) if record.note_said else verbatim(record.note)
+
+
+def erred(record: StepRecord) -> Said:
+    """What a record's error says: as recorded (`drivers.texts.recorded`), else its text."""
+    return json.loads(record.error_said) if record.error_said else verbatim(record.error)

@@ -6,7 +6,7 @@ Each declares its inputs and outputs with units so a procedure is checked before
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -14,14 +14,15 @@ from app.maths import attitude, calibration, earth, error_budgets, reference
 from app.maths.angles import angle_error_deg, wrap_360
 from app.maths.dus_signal import check_dus_signal
 from app.maths.uncertainty import Budget
+from drivers.texts import Said, render, said
 
 
 class Refused(ValueError):
-    """A guard refused the result; the reason in Russian and English (the step records the run's)."""
+    """A guard refused the result; ``said``, the reason as the catalogue says it (`drivers.texts.said`)."""
 
-    def __init__(self, texts: Mapping[str, str]) -> None:
-        super().__init__(texts["en"])
-        self.texts = dict(texts)
+    def __init__(self, what: Said) -> None:
+        super().__init__(render(what, "en"))
+        self.said = what
 
 
 @dataclass(frozen=True)
@@ -94,14 +95,14 @@ def _azimuth(
     signal = check_dus_signal(dus_amplitude_v, comparator_hysteresis_v, dus_noise_v, dus_signal_multiple)
     if not signal.resolved:
         raise Refused(
-            {
-                "en": signal.reason,
-                "ru": (
-                    f"амплитуда сигнала ДУС {dus_amplitude_v:.4g} В меньше {dus_signal_multiple:g} × (гистерезис "
-                    f"{comparator_hysteresis_v:.4g} В + шум {dus_noise_v:.4g} В) = {signal.floor_v:.4g} В: "
-                    "срабатывания компаратора не дают надёжного εN"
-                ),
-            }
+            said(
+                "solver.dus_signal_low",
+                amplitude=f"{dus_amplitude_v:.4g}",
+                multiple=f"{dus_signal_multiple:g}",
+                hysteresis=f"{comparator_hysteresis_v:.4g}",
+                noise=f"{dus_noise_v:.4g}",
+                floor=f"{signal.floor_v:.4g}",
+            )
         )
     measured = dus_amplitude_v * abs(dus_scale_dph_per_v) / earth.EARTH_RATE_DPH
     try:
@@ -124,28 +125,25 @@ def _projection_refusal(
     rate = earth.EARTH_RATE_DPH
     if measured < attitude.MIN_PROJECTION:
         return Refused(
-            {
-                "en": str(error),
-                "ru": (
-                    f"амплитуда ДУС показывает проекцию скорости вращения Земли на плоскость XY всего "
-                    f"{measured:.4f}·Ω_E = {measured * rate:.4f} °/ч, ниже порога {attitude.MIN_PROJECTION:g}·Ω_E "
-                    f"= {attitude.MIN_PROJECTION * rate:.4f} °/ч: εN не несёт азимута"
-                ),
-            }
+            said(
+                "solver.projection_low",
+                measured=f"{measured:.4f}",
+                measured_dph=f"{measured * rate:.4f}",
+                threshold=f"{attitude.MIN_PROJECTION:g}",
+                threshold_dph=f"{attitude.MIN_PROJECTION * rate:.4f}",
+            )
         )
     try:
         blind = attitude.azimuth_from(theta_deg, phi_deg, eps_n_deg, lat_deg)
     except attitude.AttitudeError:
         return error
     return Refused(
-        {
-            "en": str(error),
-            "ru": (
-                f"Ψ = {blind.psi_deg:.4f}° даёт проекцию скорости вращения Земли {blind.projection:.4f}·Ω_E, а "
-                f"амплитуда ДУС показывает {measured:.4f}·Ω_E: входные данные не одного положения (проверьте Θ, Φ "
-                "и масштаб ДУС)"
-            ),
-        }
+        said(
+            "solver.projection_mismatch",
+            psi=f"{blind.psi_deg:.4f}",
+            projection=f"{blind.projection:.4f}",
+            measured=f"{measured:.4f}",
+        )
     )
 
 

@@ -26,6 +26,7 @@ from app.engine.triggered_sampling import SamplingStepError, TriggeredSampler, s
 from app.maths.angles import wrap_180
 from app.maths.eps_n import EpsNResult
 from app.maths.harmonic import HarmonicFitError, HarmonicResult, harmonic_fit_arrays
+from drivers.errors import said_of
 from drivers.protocols import (
     ComparatorEvent,
     Platform,
@@ -41,7 +42,12 @@ SAMPLINGS: tuple[Sampling, ...] = ("clock", "triggered")
 
 
 class CannotSample(Exception):
-    """The instruments cannot sample as asked, or no step of the sampling output suits the series."""
+    """The instruments cannot sample as asked, or no step of the sampling output suits the series; ``said``,
+    why, as the catalogue says it (the message is its English)."""
+
+    def __init__(self, what: Said) -> None:
+        super().__init__(render(what, "en"))
+        self.said = what
 
 
 @dataclass
@@ -94,7 +100,7 @@ def run_sampled_series(
         assert isinstance(platform, SamplingPlatform)
         events = platform.run_series(turns, speed_dps, progress, on_event=on_event, sampling=triggered)
         sampled = SampledSeries(events, sampling, triggered.step_deg)
-        failure: Said | None = verbatim(str(triggered.error)) if triggered.error is not None else triggered.problem_said
+        failure: Said | None = said_of(triggered.error) if triggered.error is not None else triggered.problem_said
         paired = triggered.paired()
     else:
         clocked = SeriesSampler(voltmeter.read_volts)
@@ -107,7 +113,7 @@ def run_sampled_series(
         with clocked:
             events = platform.run_series(turns, speed_dps, report, on_event=on_event)
         sampled = SampledSeries(events, sampling)
-        failure = verbatim(str(clocked.error)) if clocked.error is not None else None
+        failure = said_of(clocked.error) if clocked.error is not None else None
         paired = clocked.paired()
     sampled.directions, sampled.angles_deg, sampled.volts = paired
     try:
@@ -140,13 +146,13 @@ def _triggered_sampler(
     platform: Platform, voltmeter: Voltmeter, name: str, turns: int | float, speed_dps: float, lang: str
 ) -> TriggeredSampler:
     if not isinstance(voltmeter, TriggeredVoltmeter):
-        raise CannotSample(f"{name} cannot take readings on external triggers: use sampling: clock")
+        raise CannotSample(said("series.cannot_sample_triggers", instrument=name))
     if not isinstance(platform, SamplingPlatform):
-        raise CannotSample("the platform drive has no sampling output: use sampling: clock")
+        raise CannotSample(said("series.no_sampling_output"))
     try:
         step_deg = sampling_step_deg(speed_dps, turns, voltmeter.trigger_interval_s(), voltmeter.reading_memory)
     except SamplingStepError as error:
-        raise CannotSample(f"{name}: {error}") from None
+        raise CannotSample(said("engine.of", what=name, reason=said_of(error))) from None
     return TriggeredSampler(voltmeter, step_deg, lang=lang)
 
 

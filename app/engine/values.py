@@ -11,12 +11,18 @@ from app.engine.plan import Occurrence
 from app.errors import NpoError
 from app.procedures.model import Ref
 from app.storage.store import Measurement
+from drivers.texts import Said, render, said
 
 _ITERATION = re.compile(r"\[\d+\]")
 
 
 class MissingValue(NpoError):
-    """A step needs a value an earlier step did not produce (it failed or was skipped)."""
+    """A step needs a value an earlier step did not produce (it failed or was skipped); ``said``, why, as
+    the catalogue says it (the message is its English)."""
+
+    def __init__(self, what: Said) -> None:
+        super().__init__(render(what, "en"))
+        self.said = what
 
 
 class Values:
@@ -79,9 +85,7 @@ class Values:
             found = self.lookup(occurrence, value.name)
             key = value.field or ""
             if found is None or key not in found or found[key] is None:
-                raise MissingValue(
-                    f"{value} is not available: the step that produces it did not finish (it failed or was skipped)"
-                )
+                raise MissingValue(said("engine.missing_value", ref=str(value)))
             return found[key]
         if isinstance(value, Mapping):
             return {k: self.resolve(occurrence, v) for k, v in value.items()}

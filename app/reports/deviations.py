@@ -28,7 +28,7 @@ class StepDeviation:
     reason: str
     retried: bool
     reason_said: str | None = None
-    """What the reason says, if it is the step's note recorded with its catalogue form (schema 10)."""
+    """What the reason says, if it is the step's error or note recorded with its catalogue form (schema 11, 10)."""
 
 
 @dataclass(frozen=True)
@@ -97,7 +97,7 @@ def deviations(runs: list[StageRun]) -> Deviations:
                     step["state"],
                     reason,
                     step["attempt"] < last[step["path"]],
-                    None if step["error"] else step["note_said"],
+                    step.get("error_said") if step["error"] else step["note_said"],
                 )
             )
         log.extend(

@@ -4,13 +4,15 @@ calibration history."""
 
 from __future__ import annotations
 
-from app.engine.functions import FUNCTIONS, Refused
+from app.engine.functions import FUNCTIONS
 from app.engine.plan import Occurrence
 from app.engine.values import MissingValue
 from app.procedures import fields as f
 from app.procedures.model import Ref, Step
-from app.steps.kind import Checker, Context, Outcome, Produced, Scope, StepKind
+from app.steps.kind import Checker, Context, Outcome, Produced, Scope, StepKind, ended_on
 from app.storage.store import Calibration, StepRecord
+from drivers.errors import said_of
+from drivers.texts import said
 from drivers.vocabulary import SENSORS
 
 
@@ -70,10 +72,8 @@ def run(occurrence: Occurrence, ctx: Context) -> Outcome:
         inputs["iteration"] = occurrence.loops[-1].index if occurrence.loops else 1
     try:
         outputs = function.run(**inputs)
-    except Refused as refusal:
-        return Outcome(StepRecord("failed", error=f"{function.name}: {refusal.texts.get(ctx.lang, str(refusal))}"))
     except (ValueError, TypeError, ArithmeticError) as error:
-        return Outcome(StepRecord("failed", error=f"{function.name}: {error}"))
+        return ended_on("failed", said("engine.of", what=function.name, reason=said_of(error)), ctx.lang)
     calibrations = []
     if spec.get("calibration"):
         sensor, phase = spec["calibration"]["sensor"], spec["calibration"].get("phase", "after")
@@ -95,9 +95,7 @@ def run(occurrence: Occurrence, ctx: Context) -> Outcome:
 def _whole(occurrence: Occurrence, ctx: Context, given: Ref) -> dict[str, object]:
     found = ctx.values.lookup(occurrence, given.name)
     if found is None:
-        raise MissingValue(
-            f"{given} is not available: the step that produces it did not finish (it failed or was skipped)"
-        )
+        raise MissingValue(said("engine.missing_value", ref=str(given)))
     return dict(found)
 
 

@@ -23,6 +23,7 @@ from app.procedures.fields import FieldType
 from app.procedures.model import Procedure, Step, Text, Where
 from app.storage.store import Established, Measurement, StepRecord, StoredState
 from drivers.protocols import Instrument, Operator, Platform, Trims, Voltmeter
+from drivers.texts import Said, said_in
 
 LIMITS: dict[str, FieldType] = {
     "low": f.number,
@@ -141,6 +142,14 @@ class Outcome:
     """The process is stopping: the step is recorded as interrupted, then the run stops."""
     established: Established | None = None
     """The state the step set, that later steps rely on: recorded with it, set again on resume."""
+
+
+def ended_on(state: str, why: Said, lang: str, **record: Any) -> Outcome:
+    """A step ended ``state`` (failed, error) for the reason ``why``: its error in the run's language,
+    recorded with what it says (`drivers.texts.recorded`), so a protocol in the other language says it
+    in its own."""
+    error, error_said = said_in(why, lang)
+    return Outcome(StepRecord(state, error=error, error_said=error_said, **record))
 
 
 @dataclass(frozen=True)

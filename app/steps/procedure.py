@@ -8,8 +8,9 @@ from app.engine.controls import RunAborted
 from app.engine.plan import Occurrence
 from app.procedures import fields as f
 from app.procedures.model import Step
-from app.steps.kind import Checker, Context, Outcome, Scope, StepKind
+from app.steps.kind import Checker, Context, Outcome, Scope, StepKind, ended_on
 from app.storage.store import StepRecord
+from drivers.errors import said_of
 from drivers.texts import said, said_in, said_term, text
 
 
@@ -24,7 +25,7 @@ def run(occurrence: Occurrence, ctx: Context) -> Outcome:
     try:
         status = ctx.run_child(occurrence)
     except CalibrationRefused as refused:
-        return Outcome(StepRecord("failed", error=str(refused)))
+        return ended_on("failed", said_of(refused), ctx.lang)
     if status == "aborted":
         raise RunAborted(text("engine.included_aborted", ctx.lang, path=occurrence.path))
     ended, ended_said = said_in(said("engine.included_ended", status=said_term("status", status)), ctx.lang)

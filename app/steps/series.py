@@ -29,8 +29,9 @@ from app.maths.eps_n import EpsNError, Event, eps_n_from_events
 from app.maths.harmonic import MIN_SAMPLES
 from app.procedures import fields as f
 from app.procedures.model import Step
-from app.steps.kind import Checker, Context, LiveView, Outcome, Produced, Scope, StepKind
+from app.steps.kind import Checker, Context, LiveView, Outcome, Produced, Scope, StepKind, ended_on
 from app.storage.store import StepRecord
+from drivers.errors import said_of
 from drivers.protocols import ComparatorEvent, SeriesProgress
 from drivers.texts import said, said_in
 from drivers.vocabulary import VOLTMETERS
@@ -107,12 +108,12 @@ def run(occurrence: Occurrence, ctx: Context) -> Outcome:
             lang=ctx.lang,
         )
     except CannotSample as refusal:
-        return Outcome(StepRecord("failed", error=str(refusal)))
+        return ended_on("failed", said_of(refusal), ctx.lang)
     rows = [(e.direction, e.slope, e.angle_deg) for e in series.events]
     try:
         result = eps_n_from_events(Event(*row) for row in rows)
     except EpsNError as error:
-        return Outcome(StepRecord("failed", error=str(error), events=rows))
+        return ended_on("failed", said_of(error), ctx.lang, events=rows)
     chosen = reported(result, series.fit, series.sampling)
     produced: dict[str, Any] = {
         "": chosen.eps_n_deg,

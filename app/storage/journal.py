@@ -299,6 +299,7 @@ def _step_record(data: dict[str, Any]) -> StepRecord:
         log=[(entry[0], entry[1], entry[2] if len(entry) > 2 else "") for entry in data["log"]],
         established=Established(**data["established"]) if data.get("established") else None,
         note_said=data.get("note_said", ""),
+        error_said=data.get("error_said", ""),
     )
 
 

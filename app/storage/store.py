@@ -122,6 +122,8 @@ class StepRecord:
     established: Established | None = None
     note_said: str = ""
     """What the note says, as `drivers.texts.recorded` keeps it ("" for a note not from the catalogue)."""
+    error_said: str = ""
+    """What the error says, as `drivers.texts.recorded` keeps it ("" for an error not from the catalogue)."""
 
 
 @dataclass(frozen=True)
@@ -209,7 +211,19 @@ def insert_steps(conn: Connection, entries: Sequence[StepEntry], clock: Callable
     step_ids = inserted_ids(
         conn,
         "steps",
-        ("run_id", "path", "kind", "attempt", "state", "started", "finished", "note", "error", "note_said"),
+        (
+            "run_id",
+            "path",
+            "kind",
+            "attempt",
+            "state",
+            "started",
+            "finished",
+            "note",
+            "error",
+            "note_said",
+            "error_said",
+        ),
         [
             (
                 entry.run_id,
@@ -222,6 +236,7 @@ def insert_steps(conn: Connection, entries: Sequence[StepEntry], clock: Callable
                 entry.record.note,
                 entry.record.error,
                 entry.record.note_said or None,
+                entry.record.error_said or None,
             )
             for entry, at in zip(entries, times)
         ],
@@ -720,7 +735,8 @@ class Store:
         steps = [
             dict(r)
             for r in self.conn.execute(
-                "SELECT id, path, kind, attempt, state, started, finished, note, note_said, error, superseded_by FROM steps "
+                "SELECT id, path, kind, attempt, state, started, finished, note, note_said, error, error_said, superseded_by "
+                "FROM steps "
                 "WHERE run_id = ? ORDER BY id",
                 (run_id,),
             )

@@ -97,6 +97,7 @@ class Console:
             "held": self.lab.held(),
             "fmt_seconds": lambda s: fmt_seconds(s, lang),
             "term": lambda kind, key: texts.term(kind, key, lang),
+            "said": lambda stored, stored_said: texts.rendered(stored, stored_said, lang),
             "qty": lambda value, unit: texts.quantity(value, unit, lang, "\u00a0"),
             "value_of": lambda value, unit: texts.number(value, unit, lang),
             "dec": lambda value, digits: texts.decimal(value, digits, lang),

@@ -20,6 +20,7 @@ from app.station import load_station
 from app.steps.series import signal_amplitude
 from app.storage.store import Store
 from drivers.sim.bench import SimulatedBench, default_model
+from drivers.texts import render
 
 OVERRIDE = "a test of the ДУС guard on the simulator, not of the device"
 NOMINAL_DUS_SCALE_DPH_PER_V = 10.0
@@ -72,7 +73,10 @@ def test_a_normal_position_passes_with_the_guard_active(tmp_path: Path, store: S
 @pytest.mark.parametrize(
     ("lang", "expected"),
     [
-        ("en", r"^azimuth: the ДУС signal's amplitude 0\.1\d+ V is below 3 × \(hysteresis 0\.05 V \+ noise 0\.001 V\)"),
+        (
+            "en",
+            r"^azimuth: the rate sensor \(ДУС\) signal's amplitude 0\.1\d+ V is below 3 × \(hysteresis 0\.05 V \+ noise 0\.001 V\)",
+        ),
         ("ru", r"^azimuth: амплитуда сигнала ДУС 0\.1\d+ В меньше 3 × \(гистерезис 0\.05 В \+ шум 0\.001 В\)"),
     ],
 )
@@ -119,7 +123,9 @@ def test_a_true_root_the_device_barely_sees_is_refused_not_given_180_degrees_off
     assert status == "failed"
     step = azimuth_step(store, run_id)
     assert step["state"] == "failed"
-    assert "the ДУС amplitude shows an Earth-rate projection on the XY plane of only 0.01" in step["error"]
+    assert (
+        "the rate sensor (ДУС) amplitude shows an Earth-rate projection on the XY plane of only 0.01" in step["error"]
+    )
     assert "below the threshold 0.05·Ω_E" in step["error"]
     found = values(store, run_id)
     assert found["eps_n.amplitude_v"][0] * NOMINAL_DUS_SCALE_DPH_PER_V / EARTH_RATE_DPH < 0.05
@@ -187,8 +193,8 @@ def test_the_runs_azimuth_function_at_the_amplitude_edge_both_ways() -> None:
     assert given["psi_deg"] == pytest.approx(60.0) and given["signal_ratio"] == pytest.approx(3.0)
     with pytest.raises(Refused) as refused:
         _azimuth_at(floor * (1 - 1e-9), scale)
-    assert "0.153 V" in refused.value.texts["en"]
-    assert "меньше 3 × (гистерезис 0.05 В + шум 0.001 В)" in refused.value.texts["ru"]
+    assert "0.153 V" in render(refused.value.said, "en")
+    assert "меньше 3 × (гистерезис 0.05 В + шум 0.001 В)" in render(refused.value.said, "ru")
 
 
 def test_the_runs_azimuth_function_at_the_projection_threshold_both_ways() -> None:
@@ -205,5 +211,5 @@ def test_the_runs_azimuth_function_at_the_projection_threshold_both_ways() -> No
     assert given["psi_deg"] == pytest.approx(60.0)
     with pytest.raises(Refused) as refused:
         _azimuth_at(amplitude, at_threshold * (1 - 1e-6), lat)
-    assert "below the threshold 0.05·Ω_E" in refused.value.texts["en"]
-    assert "ниже порога 0.05·Ω_E" in refused.value.texts["ru"]
+    assert "below the threshold 0.05·Ω_E" in render(refused.value.said, "en")
+    assert "ниже порога 0.05·Ω_E" in render(refused.value.said, "ru")

@@ -21,6 +21,8 @@ LATIN_IN_RUSSIAN = {
     "npo", "report", "verify", "users", "add", "serve", "sync", "Enter", "Ctrl", "C", "HP", "rev", "TLS",
     # the protocol numbers, Latin in both languages (NPO-2026-0001)
     "NPO",
+    # an instrument's registers, checks and encodings, and a procedure's keys, that a driver's or the engine's error names
+    "XY", "CRC", "ASCII", "STATUS", "sampling", "clock",
 }  # fmt: skip
 DESIGNATIONS = {"ДУС", "ЦВX", "ЦВY", "1Г17", "НПО", "ПТНА", "УПДУС", "ПТНД"} | {
     f"{name}_{axis}" for name in ("ПТНА", "УПДУС", "ПТНД") for axis in "XY"
