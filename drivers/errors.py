@@ -14,19 +14,21 @@ class DriverError(Exception):
     either language (`said`), its message in English; a plain message is the driver's own words.
     """
 
-    def __init__(self, instrument: str, port: str | Said, message: str | Said, *, sent: str | None = None) -> None:
+    def __init__(
+        self, instrument: str, port: str | Said, message: str | Said, *, sent: str | Said | None = None
+    ) -> None:
+        self.instrument = instrument
         self.port_said = port if isinstance(port, dict) else verbatim(port)
         self.reason_said = message if isinstance(message, dict) else verbatim(message, "en")
-        self.instrument, self.sent = instrument, sent
-        self.port = port if isinstance(port, str) else render(port, "en")
-        self.reason = message if isinstance(message, str) else render(message, "en")
-        detail = f" after sending {sent!r}" if sent is not None else ""
-        super().__init__(f"{self.instrument} on {self.port}: {self.reason}{detail}")
+        self.sent_said = sent if isinstance(sent, dict) or sent is None else verbatim(sent)
+        self.port, self.reason = render(self.port_said, "en"), render(self.reason_said, "en")
+        self.sent = None if self.sent_said is None else render(self.sent_said, "en")
+        super().__init__(render(self.said, "en"))
 
     @property
     def said(self) -> Said:
-        """The error as the catalogue says it (`drivers.texts.render` gives `str` of it in English)."""
-        sent = said("driver.sent", sent=repr(self.sent)) if self.sent is not None else ""
+        """The error as the catalogue says it (its message is this in English)."""
+        sent = said("driver.sent", sent=self.sent_said) if self.sent_said is not None else ""
         return said("driver.error", instrument=self.instrument, port=self.port_said, reason=self.reason_said, sent=sent)
 
 

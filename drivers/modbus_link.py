@@ -46,7 +46,7 @@ class NoReply(DriverError):
 class ExceptionReply(DriverError):
     """The unit answered with a Modbus exception (``code``)."""
 
-    def __init__(self, instrument: str, port: str | Said, code: int, *, sent: str | None = None) -> None:
+    def __init__(self, instrument: str, port: str | Said, code: int, *, sent: str | Said | None = None) -> None:
         super().__init__(
             instrument, port, said("driver.exception_reply", code=code, name=_exception_name(code)), sent=sent
         )
@@ -118,7 +118,7 @@ class ModbusLink:
         self._lock = self._line.lock
         self._client = self._line.client
 
-    def error(self, message: str | Said, sent: str | None = None) -> DriverError:
+    def error(self, message: str | Said, sent: str | Said | None = None) -> DriverError:
         return DriverError(self.instrument, self.where_said, message, sent=sent)
 
     def __enter__(self) -> Self:
@@ -137,7 +137,7 @@ class ModbusLink:
 
     # ---------------------------------------------------------------- reads
     def read_input_registers(self, address: int, count: int, *, retry: bool = True) -> list[int]:
-        sent = f"read input registers {address}-{address + count - 1}"
+        sent = said("modbus.read_input", first=address, last=address + count - 1)
         response = self._exchange(
             sent,
             _FC_READ_INPUT,
@@ -148,7 +148,7 @@ class ModbusLink:
         return list(response.registers)
 
     def read_holding_registers(self, address: int, count: int) -> list[int]:
-        sent = f"read holding registers {address}-{address + count - 1}"
+        sent = said("modbus.read_holding", first=address, last=address + count - 1)
         response = self._exchange(
             sent,
             _FC_READ_HOLDING,
@@ -159,7 +159,7 @@ class ModbusLink:
         return list(response.registers)
 
     def read_coils(self, address: int, count: int = 1) -> list[bool]:
-        sent = f"read coils {address}-{address + count - 1}"
+        sent = said("modbus.read_coils", first=address, last=address + count - 1)
 
         def check(response: ModbusPDU) -> Said | None:
             return (
@@ -183,7 +183,7 @@ class ModbusLink:
         """The basic Read Device Identification objects (vendor, product code, revision), joined by
         spaces; empty when the unit answers with no objects. Asked once: a unit without it is
         usually silent or answers ILLEGAL_FUNCTION, and neither is worth a second try."""
-        sent = "read device identification (function 43/14, basic)"
+        sent = said("modbus.read_identification")
 
         def check(response: ModbusPDU) -> Said | None:
             information = getattr(response, "information", None)
@@ -206,8 +206,8 @@ class ModbusLink:
         return " ".join(texts)
 
     # --------------------------------------------------------------- writes
-    def write_register(self, address: int, value: int, *, idempotent: bool, sent: str | None = None) -> None:
-        sent = sent or f"write register {address} = {value}"
+    def write_register(self, address: int, value: int, *, idempotent: bool, sent: Said | None = None) -> None:
+        sent = sent or said("modbus.write_register", address=address, value=value)
 
         def check(response: ModbusPDU) -> Said | None:
             echoed = list(response.registers)
@@ -221,8 +221,8 @@ class ModbusLink:
             retry=idempotent,
         )
 
-    def write_registers(self, address: int, values: list[int], *, idempotent: bool, sent: str | None = None) -> None:
-        sent = sent or f"write registers {address}-{address + len(values) - 1} = {values}"
+    def write_registers(self, address: int, values: list[int], *, idempotent: bool, sent: Said | None = None) -> None:
+        sent = sent or said("modbus.write_registers", first=address, last=address + len(values) - 1, values=str(values))
 
         def check(response: ModbusPDU) -> Said | None:
             if (response.address, response.count) == (address, len(values)):
@@ -237,9 +237,9 @@ class ModbusLink:
             retry=idempotent,
         )
 
-    def write_coil(self, address: int, value: bool, *, sent: str | None = None) -> None:
+    def write_coil(self, address: int, value: bool, *, sent: Said | None = None) -> None:
         """Set one coil; setting a coil is idempotent, so it is retried once."""
-        sent = sent or f"write coil {address} = {int(value)}"
+        sent = sent or said("modbus.write_coil", address=address, value=int(value))
 
         def check(response: ModbusPDU) -> Said | None:
             echoed = bool(response.bits[0]) if response.bits else None
@@ -252,7 +252,7 @@ class ModbusLink:
     # ------------------------------------------------------------- exchange
     def _exchange(
         self,
-        sent: str,
+        sent: Said,
         function_code: int,
         request: Callable[[ModbusTcpClient | ModbusSerialClient], ModbusPDU],
         check: Callable[[ModbusPDU], Said | None],
@@ -277,7 +277,7 @@ class ModbusLink:
         function_code: int,
         request: Callable[[ModbusTcpClient | ModbusSerialClient], ModbusPDU],
         check: Callable[[ModbusPDU], Said | None],
-        sent: str,
+        sent: Said,
     ) -> ModbusPDU | _Failure:
         """One try: the reply, or why there is none that can be used."""
         if self._detached:

@@ -76,7 +76,7 @@ class SeriesError(DriverError):
     """A series failed; ``events`` holds the comparator events read before the failure."""
 
     def __init__(self, cause: DriverError, events: Iterable[ComparatorEvent]) -> None:
-        super().__init__(cause.instrument, cause.port_said, cause.reason_said, sent=cause.sent)
+        super().__init__(cause.instrument, cause.port_said, cause.reason_said, sent=cause.sent_said)
         self.events = list(events)
 
 
@@ -147,7 +147,9 @@ class ModbusPlatform:
         return self._poll()[0]
 
     def stop(self) -> None:
-        self._link.write_register(RUN, 0, idempotent=True, sent="write RUN (register 0) = 0")
+        self._link.write_register(
+            RUN, 0, idempotent=True, sent=said("modbus.write_named", name="RUN", address=RUN, value=0)
+        )
 
     def make_safe(self) -> None:
         self.stop()
@@ -193,10 +195,25 @@ class ModbusPlatform:
                 SPEED,
                 float_to_registers(speed_dps),
                 idempotent=True,
-                sent=f"write SPEED (registers 2-3) = {speed_dps:g} °/s",
+                sent=said(
+                    "modbus.write_named_pair",
+                    name="SPEED",
+                    first=SPEED,
+                    last=SPEED + 1,
+                    value=said("modbus.speed", speed=f"{speed_dps:g}"),
+                ),
             )
             self._link.write_registers(
-                TARGET, target, idempotent=True, sent=f"write TARGET (registers 7-8) = {series.target_deg:g}°"
+                TARGET,
+                target,
+                idempotent=True,
+                sent=said(
+                    "modbus.write_named_pair",
+                    name="TARGET",
+                    first=TARGET,
+                    last=TARGET + 1,
+                    value=f"{series.target_deg:g}°",
+                ),
             )
             step_deg = self._set_sample_step(sampling.step_deg) if sampling is not None else 0.0
             for direction in ("fwd", "rev"):
@@ -234,7 +251,16 @@ class ModbusPlatform:
         """SAMPLE_STEP; the step as the drive holds it (float32), which sets where its pulses fall."""
         registers = float_to_registers(step_deg)
         self._link.write_registers(
-            SAMPLE_STEP, registers, idempotent=True, sent=f"write SAMPLE_STEP (registers 5-6) = {step_deg:g}°"
+            SAMPLE_STEP,
+            registers,
+            idempotent=True,
+            sent=said(
+                "modbus.write_named_pair",
+                name="SAMPLE_STEP",
+                first=SAMPLE_STEP,
+                last=SAMPLE_STEP + 1,
+                value=f"{step_deg:g}°",
+            ),
         )
         return registers_to_float(*registers)
 
@@ -248,7 +274,7 @@ class ModbusPlatform:
         try:
             angles = pulse_angles_deg(direction, start_deg, travel_deg, count, step_deg)
         except ValueError as error:
-            raise self._link.error(str(error), sent=f"read input register {SAMPLE_COUNT}") from None
+            raise self._link.error(str(error), sent=said("modbus.read_input_one", address=SAMPLE_COUNT)) from None
         sampling.leg_stopped(direction, angles)
 
     def _turn(self, series: _Series, direction: Direction) -> None:
@@ -259,9 +285,11 @@ class ModbusPlatform:
             DIRECTION,
             int(direction == "rev"),
             idempotent=True,
-            sent=f"write DIRECTION (register 1) = {int(direction == 'rev')}",
+            sent=said("modbus.write_named", name="DIRECTION", address=DIRECTION, value=int(direction == "rev")),
         )
-        self._link.write_register(RUN, 1, idempotent=True, sent="write RUN (register 0) = 1")
+        self._link.write_register(
+            RUN, 1, idempotent=True, sent=said("modbus.write_named", name="RUN", address=RUN, value=1)
+        )
         started = last_moved = time.monotonic()
         best_deg = 0.0
         while True:
@@ -289,7 +317,7 @@ class ModbusPlatform:
                 raise self._link.error(
                     f"TRAVEL stuck at {status.travel_deg:.3f}° for {self.stall_timeout_s:g} s "
                     f"while rotating {direction} (target {series.target_deg:g}°)",
-                    sent="write RUN (register 0) = 1",
+                    sent=said("modbus.write_named", name="RUN", address=RUN, value=1),
                 )
             if not waiting:
                 ahead_s = (series.target_deg - travel_deg) / rate_dps if rate_dps else self.poll_interval_s
@@ -307,7 +335,8 @@ class ModbusPlatform:
                 return
             if time.monotonic() > deadline:
                 raise self._link.error(
-                    f"still rotating {self.stall_timeout_s:g} s after RUN=0", sent="write RUN (register 0) = 0"
+                    f"still rotating {self.stall_timeout_s:g} s after RUN=0",
+                    sent=said("modbus.write_named", name="RUN", address=RUN, value=0),
                 )
             if not waiting:
                 time.sleep(self.poll_interval_s)
@@ -396,7 +425,12 @@ class ModbusPlatform:
         return status, status.events_waiting > len(events)
 
     def _acknowledge(self, seq: int) -> None:
-        self._link.write_register(EVENT_ACK, seq, idempotent=True, sent=f"write EVENT_ACK (register 4) = {seq}")
+        self._link.write_register(
+            EVENT_ACK,
+            seq,
+            idempotent=True,
+            sent=said("modbus.write_named", name="EVENT_ACK", address=EVENT_ACK, value=seq),
+        )
 
     def _checked_angle(self, angle_deg: float, what: str) -> float:
         # float32 rounds angles just below 360° up to 360.0
@@ -405,7 +439,7 @@ class ModbusPlatform:
         return angle_deg % 360.0
 
 
-_POLL_SENT = f"read input registers 0-{POLL_REGISTERS - 1}"
+_POLL_SENT = said("modbus.read_input", first=0, last=POLL_REGISTERS - 1)
 # acknowledging everything waiting empties a stopped platform's FIFO at once; trips of the lagging
 # ДУС signal may follow, but more polls than this mean acknowledging does not work
 _DRAIN_POLLS = 8

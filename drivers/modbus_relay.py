@@ -8,6 +8,7 @@ from __future__ import annotations
 from typing import Self
 
 from drivers.modbus_link import ModbusLink, identify
+from drivers.texts import said
 from drivers.vocabulary import SA1_POSITIONS
 from drivers.vocabulary import Sa1Position as Position
 
@@ -63,12 +64,18 @@ class ModbusRelay:
         if position not in SA1_POSITIONS:
             raise ValueError(f"SA1 position must be 'a' or 'omega', not {position!r}")
         coil = (position == "omega") == self.omega_when_coil_on
-        sent = f"write coil {self.coil_address} = {int(coil)}"
+        sent = said("modbus.write_coil", address=self.coil_address, value=int(coil))
         self._link.write_coil(self.coil_address, coil, sent=sent)
         state = self._link.read_coils(self.coil_address)[0]
         if state != coil:
             raise self._link.error(
-                f"coil {self.coil_address} reads back {int(state)}: the relay did not switch to «{position}»", sent=sent
+                said(
+                    "driver.relay_stuck",
+                    address=self.coil_address,
+                    state=int(state),
+                    position=position,
+                ),
+                sent=sent,
             )
 
     def position(self) -> Position:

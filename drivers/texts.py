@@ -639,7 +639,7 @@ TEXTS: dict[str, dict[str, str]] = {
     # why a step stopped on an error or failed without a result (app.engine, app.steps): the run's record
     # keeps the key, so a protocol in the other language says it in its own
     "engine.missing_value": {
-        "ru": "{ref} нет: шаг, который даёт это значение, не завершён (не пройден или пропущен)",
+        "ru": "значения {ref} нет: шаг, который его даёт, не завершён (не пройден или пропущен)",
         "en": "{ref} is not available: the step that produces it did not finish (it failed or was skipped)",
     },
     "engine.cannot_include": {
@@ -674,9 +674,40 @@ TEXTS: dict[str, dict[str, str]] = {
         "ru": "у привода платформы нет выхода импульсов отсчёта: укажите sampling: clock",
         "en": "the platform drive has no sampling output: use sampling: clock",
     },
+    "engine.console_stopped": {
+        "ru": "прогон в пульте остановлен ошибкой: {error}",
+        "en": "the console's run stopped on an error: {error}",
+    },
     # what an instrument's driver reports (drivers.errors.DriverError and the drivers that raise it)
     "driver.error": {"ru": "{instrument} ({port}): {reason}{sent}", "en": "{instrument} on {port}: {reason}{sent}"},
-    "driver.sent": {"ru": " (отправлено: {sent})", "en": " after sending {sent}"},
+    "driver.sent": {"ru": " (отправлено: «{sent}»)", "en": " after sending '{sent}'"},
+    # what a Modbus driver sent, as its errors name it (drivers.modbus_link, drivers.modbus_platform)
+    "modbus.read_input": {"ru": "чтение входных регистров {first}-{last}", "en": "read input registers {first}-{last}"},
+    "modbus.read_input_one": {"ru": "чтение входного регистра {address}", "en": "read input register {address}"},
+    "modbus.read_holding": {
+        "ru": "чтение регистров хранения {first}-{last}",
+        "en": "read holding registers {first}-{last}",
+    },
+    "modbus.read_coils": {"ru": "чтение катушек {first}-{last}", "en": "read coils {first}-{last}"},
+    "modbus.read_identification": {
+        "ru": "чтение идентификации устройства (функция 43/14, базовая)",
+        "en": "read device identification (function 43/14, basic)",
+    },
+    "modbus.write_register": {"ru": "запись регистра {address} = {value}", "en": "write register {address} = {value}"},
+    "modbus.write_registers": {
+        "ru": "запись регистров {first}-{last} = {values}",
+        "en": "write registers {first}-{last} = {values}",
+    },
+    "modbus.write_coil": {"ru": "запись катушки {address} = {value}", "en": "write coil {address} = {value}"},
+    "modbus.write_named": {
+        "ru": "запись {name} (регистр {address}) = {value}",
+        "en": "write {name} (register {address}) = {value}",
+    },
+    "modbus.write_named_pair": {
+        "ru": "запись {name} (регистры {first}-{last}) = {value}",
+        "en": "write {name} (registers {first}-{last}) = {value}",
+    },
+    "modbus.speed": {"ru": "{speed} °/с", "en": "{speed} °/s"},
     "driver.where_tcp": {"ru": "{address}, адрес {unit}", "en": "{address} unit {unit}"},
     "driver.where_rtu": {"ru": "{port}, {settings}, адрес {unit}", "en": "{port} at {settings} unit {unit}"},
     "driver.no_reply": {"ru": "нет ответа за {seconds} с", "en": "no reply within {seconds} s"},
@@ -747,6 +778,10 @@ TEXTS: dict[str, dict[str, str]] = {
     "driver.garbled_registers": {
         "ru": "искажённый ответ: регистров {count} вместо {asked}",
         "en": "garbled reply: {count} registers for {asked} asked",
+    },
+    "driver.relay_stuck": {
+        "ru": "катушка {address} читается как {state}: реле не переключилось в «{position}»",
+        "en": "coil {address} reads back {state}: the relay did not switch to «{position}»",
     },
     "driver.exception_reply": {"ru": "ответ-исключение {code} ({name})", "en": "exception reply {code} ({name})"},
     "driver.connection_lost": {"ru": "соединение потеряно ({detail})", "en": "connection lost ({detail})"},

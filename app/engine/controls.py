@@ -4,6 +4,7 @@ step's work ends early."""
 from __future__ import annotations
 
 import threading
+from typing import Any
 
 
 class Interrupted(Exception):
@@ -19,7 +20,12 @@ class RunAborted(Exception):
 
     A failed step of any other kind (a declined instruction, a trim that did not reach its limits,
     a value that could not be computed) is put to the operator: go on, retry it, or abort. A failed
-    check goes on (`on_fail: continue`, its default), asks (`ask`) or stops the run (`abort`)."""
+    check goes on (`on_fail: continue`, its default), asks (`ask`) or stops the run (`abort`).
+    ``said``: why, as the catalogue says it (`drivers.texts.said`), for the run's log."""
+
+    def __init__(self, message: str = "", said: dict[str, Any] | None = None) -> None:
+        super().__init__(message)
+        self.said = said
 
 
 class Stopped(BaseException):

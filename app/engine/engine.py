@@ -123,7 +123,10 @@ class Engine:
                 self._run_occurrence(index, occurrence)
         except RunAborted as reason:
             status = "aborted"
-            self.store.log(self.run_id, "abort", str(reason) or self._text("engine.abort_note"))
+            if reason.said is not None:
+                self._log("abort", reason.said)
+            else:
+                self.store.log(self.run_id, "abort", str(reason) or self._text("engine.abort_note"))
         except Stopped as stop:
             status, stopped = "interrupted", stop
         except NotReestablished as failure:
@@ -263,11 +266,11 @@ class Engine:
                 if choice == "skip":
                     self._skip(index, occurrence, erred(record))
                     return
-                raise RunAborted(self._text("engine.aborted_error", path=path, error=record.error))
+                raise self._aborted(said("engine.aborted_error", path=path, error=erred(record)))
             if record.state == "failed":
                 policy = step.spec.get("on_fail", "ask")
                 if policy == "abort":
-                    raise RunAborted(self._text("engine.aborted_check", path=path))
+                    raise self._aborted(said("engine.aborted_check", path=path))
                 if policy == "ask":
                     why_said = (
                         erred(record) if record.error else noted(record) if record.note else said("engine.step_failed")
@@ -279,7 +282,7 @@ class Engine:
                         self._log("retry", said("engine.retried", path=path, why=why_said), step_id)
                         continue
                     if choice == "abort":
-                        raise RunAborted(self._text("engine.aborted_fail", path=path, why=why))
+                        raise self._aborted(said("engine.aborted_fail", path=path, why=why_said))
             return
 
     def _record(self, occurrence: Occurrence, started: str, record: StepRecord) -> int:
@@ -318,7 +321,7 @@ class Engine:
     def _checkpoint_between_steps(self, index: int, occurrence: Occurrence) -> str | None:
         request = self.controls.take()
         if request == "abort":
-            raise RunAborted(self._text("engine.abort_note"))
+            raise self._aborted(said("engine.abort_note"))
         if request == "pause":
             return self._after_interruption(index, occurrence, said("engine.pause_note"))
         return None
@@ -331,7 +334,7 @@ class Engine:
         prompt = self._text("engine.paused", step=self._title(occurrence), note=note)
         choice = self._decide(occurrence, "paused", prompt, ("retry", "skip", "abort"))
         if choice == "abort":
-            raise RunAborted(self._text("engine.aborted_after", path=path, note=note))
+            raise self._aborted(said("engine.aborted_after", path=path, note=why))
         self._log("resume", said("engine.chose", path=path, choice=said_term("choice", choice)))
         self.reestablish_pending = True  # the teardown undid what the next steps rely on (SA1 at «a»)
         if choice == "skip":
@@ -342,6 +345,10 @@ class Engine:
         """An entry of the run's log in the run's language, recorded with what it says."""
         message, recorded_said = said_in(what, self.lang)
         self.store.log(self.run_id, kind, message, step_id, recorded_said)
+
+    def _aborted(self, why: Said) -> RunAborted:
+        """The run ends for the reason ``why``, said in the run's language and logged with what it says."""
+        return RunAborted(render(why, self.lang), why)
 
     def _text(self, key: str, **values: object) -> str:
         """A text of the catalogue in the run's language: what the engine asks and what it writes

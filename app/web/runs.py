@@ -45,6 +45,7 @@ from app.web.accounts import Accounts
 from app.web.lab import Lab
 from app.web.operator import ServerStopping, Verdict, WebOperator
 from drivers.operator import Question
+from drivers.texts import said, said_in, verbatim
 
 FINISHED = ("passed", "failed", "aborted", "interrupted")
 KEEP_EVENTS = 400
@@ -406,7 +407,10 @@ class RunManager:
             final = "interrupted"
             for run_id in reversed(list(live.chain)):
                 try:
-                    live.store.log(run_id, "error", f"the console's run stopped on an error: {live.crash}")
+                    stopped, stopped_said = said_in(
+                        said("engine.console_stopped", error=verbatim(live.crash, "en")), live.lang
+                    )
+                    live.store.log(run_id, "error", stopped, said=stopped_said)
                     live.store.interrupt_run(run_id)
                 except Exception as again:
                     print(f"npo serve: run {run_id} could not be marked interrupted: {again}", flush=True)
