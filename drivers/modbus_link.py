@@ -113,7 +113,7 @@ class ModbusLink:
             self._line = SerialLine.attach(port, settings)
         except ValueError as error:
             raise ValueError(f"{instrument}: {error}") from None
-        self.where_said = said("driver.where_rtu", port=port, settings=str(settings), unit=unit)
+        self.where_said = said("driver.where_rtu", port=port, settings=settings.said, unit=unit)
         self.where = render(self.where_said, "en")
         self._lock = self._line.lock
         self._client = self._line.client

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from pymodbus.client import ModbusSerialClient
 from pymodbus.framer import FramerRTU, FramerType
 
-from drivers.texts import Said, said
+from drivers.texts import Said, render, said
 
 PARITIES = {"N": "no parity", "E": "even parity", "O": "odd parity"}
 DATA_BITS = 8
@@ -62,7 +62,12 @@ class LineSettings:
         return 3.5 * self.character_s if self.baudrate <= FAST_BAUDRATE else FAST_FRAME_GAP_S
 
     def __str__(self) -> str:
-        return f"{self.baudrate} Bd {DATA_BITS}{self.parity}{self.stopbits}"
+        return render(self.said, "en")
+
+    @property
+    def said(self) -> Said:
+        """The settings as an error says them (`drivers.texts.said`): ``19200 Bd 8E1``."""
+        return said("driver.line", baudrate=self.baudrate, frame=f"{DATA_BITS}{self.parity}{self.stopbits}")
 
 
 _LINES: dict[str, SerialLine] = {}
@@ -146,7 +151,7 @@ class SerialLine:
         """Why no usable reply came, from the bytes that did arrive during the exchange."""
         frames = [frame for frame in self._arrived if frame]
         if not frames:
-            return said("driver.silent_unit", seconds=f"{timeout_s:g}", unit=unit, settings=str(self.settings))
+            return said("driver.silent_unit", seconds=f"{timeout_s:g}", unit=unit, settings=self.settings.said)
         frame = max(frames, key=len)
         shown = frame[:24].hex(" ") + (" …" if len(frame) > 24 else "")
         if len(frame) < 4 or FramerRTU.compute_CRC(frame[:-2]) != int.from_bytes(frame[-2:], "big"):

@@ -710,6 +710,7 @@ TEXTS: dict[str, dict[str, str]] = {
     "modbus.speed": {"ru": "{speed} °/с", "en": "{speed} °/s"},
     "driver.where_tcp": {"ru": "{address}, адрес {unit}", "en": "{address} unit {unit}"},
     "driver.where_rtu": {"ru": "{port}, {settings}, адрес {unit}", "en": "{port} at {settings} unit {unit}"},
+    "driver.line": {"ru": "{baudrate} бод {frame}", "en": "{baudrate} Bd {frame}"},
     "driver.no_reply": {"ru": "нет ответа за {seconds} с", "en": "no reply within {seconds} s"},
     "driver.silent_unit": {
         "ru": "нет ответа за {seconds} с: устройство с адресом {unit} молчит (его адрес, проводка "
