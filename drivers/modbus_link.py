@@ -206,7 +206,7 @@ class ModbusLink:
         return " ".join(texts)
 
     # --------------------------------------------------------------- writes
-    def write_register(self, address: int, value: int, *, idempotent: bool, sent: Said | None = None) -> None:
+    def write_register(self, address: int, value: int, *, idempotent: bool, sent: str | Said | None = None) -> None:
         sent = sent or said("modbus.write_register", address=address, value=value)
 
         def check(response: ModbusPDU) -> Said | None:
@@ -221,7 +221,9 @@ class ModbusLink:
             retry=idempotent,
         )
 
-    def write_registers(self, address: int, values: list[int], *, idempotent: bool, sent: Said | None = None) -> None:
+    def write_registers(
+        self, address: int, values: list[int], *, idempotent: bool, sent: str | Said | None = None
+    ) -> None:
         sent = sent or said("modbus.write_registers", first=address, last=address + len(values) - 1, values=str(values))
 
         def check(response: ModbusPDU) -> Said | None:
@@ -237,7 +239,7 @@ class ModbusLink:
             retry=idempotent,
         )
 
-    def write_coil(self, address: int, value: bool, *, sent: Said | None = None) -> None:
+    def write_coil(self, address: int, value: bool, *, sent: str | Said | None = None) -> None:
         """Set one coil; setting a coil is idempotent, so it is retried once."""
         sent = sent or said("modbus.write_coil", address=address, value=int(value))
 
@@ -252,7 +254,7 @@ class ModbusLink:
     # ------------------------------------------------------------- exchange
     def _exchange(
         self,
-        sent: Said,
+        sent: str | Said,
         function_code: int,
         request: Callable[[ModbusTcpClient | ModbusSerialClient], ModbusPDU],
         check: Callable[[ModbusPDU], Said | None],
@@ -277,7 +279,7 @@ class ModbusLink:
         function_code: int,
         request: Callable[[ModbusTcpClient | ModbusSerialClient], ModbusPDU],
         check: Callable[[ModbusPDU], Said | None],
-        sent: Said,
+        sent: str | Said,
     ) -> ModbusPDU | _Failure:
         """One try: the reply, or why there is none that can be used."""
         if self._detached:
