@@ -674,6 +674,23 @@ TEXTS: dict[str, dict[str, str]] = {
         "ru": "у привода платформы нет выхода импульсов отсчёта: укажите sampling: clock",
         "en": "the platform drive has no sampling output: use sampling: clock",
     },
+    "engine.stopped": {"ru": "остановлен ({detail})", "en": "stopped ({detail})"},
+    "engine.interrupted": {
+        "ru": "{why}: прогон приостановлен, его можно продолжить",
+        "en": "{why}: the run is interrupted, to be resumed",
+    },
+    "engine.not_reestablished": {
+        "ru": "{path}: состояние {state} не удалось установить снова: {error}",
+        "en": "{path}: {state} could not be set again: {error}",
+    },
+    "engine.teardown_failed": {
+        "ru": "приведение стенда в безопасное состояние: {instrument}: {error}",
+        "en": "teardown: {instrument}: {error}",
+    },
+    "engine.display_failed": {
+        "ru": "индикация хода прогона отказала: {error}",
+        "en": "the progress display failed: {error}",
+    },
     "engine.console_stopped": {
         "ru": "прогон в пульте остановлен ошибкой: {error}",
         "en": "the console's run stopped on an error: {error}",

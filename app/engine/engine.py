@@ -29,7 +29,7 @@ from app.procedures.model import Procedure
 from app.steps.kind import Context, Outcome, ended_on
 from app.steps.registry import KINDS
 from app.storage.store import StepRecord, Store, count_states, now_iso
-from drivers.errors import DriverError
+from drivers.errors import DriverError, said_of
 from drivers.operator import OperatorAbort
 from drivers.protocols import Instrument, Operator, SafeState
 from drivers.texts import Said, operator_words, render, said, said_in, said_term, text, verbatim
@@ -37,7 +37,12 @@ from drivers.texts import Said, operator_words, render, said, said_in, said_term
 
 class NotReestablished(NpoError):
     """A state the next steps rely on could not be set again (an instrument does not answer, the
-    operator did not confirm): the run stays interrupted, to be resumed when it can be."""
+    operator did not confirm): the run stays interrupted, to be resumed when it can be. ``said``: why,
+    as the catalogue says it (the message is its English)."""
+
+    def __init__(self, what: Said) -> None:
+        super().__init__(render(what, "en"))
+        self.said = what
 
 
 @dataclass
@@ -104,7 +109,7 @@ class Engine:
         except Exception as error:
             if not self._listener_failed:
                 self._listener_failed = True
-                self.store.log(self.run_id, "warning", f"the progress display failed: {error!r}")
+                self._log("warning", said("engine.display_failed", error=verbatim(repr(error), "en")))
 
     def run(self) -> RunResult:
         """Every occurrence not yet finished, in order; `Stopped` leaves the run interrupted (torn
@@ -135,8 +140,9 @@ class Engine:
             self.teardown()
         counts = count_states(self.store.final_states(self.run_id).values())
         if status == "interrupted":
-            why = f"stopped ({stopped})" if stopped is not None else str(unset)
-            self.store.log(self.run_id, "interrupt", f"{why}: the run is interrupted, to be resumed")
+            assert stopped is not None or unset is not None, "interrupted by one or the other"
+            why = said("engine.stopped", detail=verbatim(str(stopped), "en")) if unset is None else unset.said
+            self._log("interrupt", said("engine.interrupted", why=why))
             self.store.interrupt_run(self.run_id)
             self.emit(RunFinished(self.run_id, status, counts))
             if stopped is not None:
@@ -186,7 +192,9 @@ class Engine:
             try:
                 what = reestablish(stored, self.ctx)
             except (DriverError, OperatorAbort) as error:
-                raise NotReestablished(f"{stored.path}: {stored.state.key} could not be set again: {error}") from None
+                raise NotReestablished(
+                    said("engine.not_reestablished", path=stored.path, state=stored.state.key, error=said_of(error))
+                ) from None
             self.store.log(self.run_id, "resume", f"set again: {what}, as {stored.path} (run {stored.run_id}) left it")
             self.operator.show(resumption.text(self.lang, "set", what=what, path=stored.path))
             self.emit(StateReestablished(self.run_id, stored.state.key, stored.path, what))
@@ -410,7 +418,7 @@ class Engine:
             try:
                 driver.make_safe()
             except (DriverError, OSError) as error:
-                self.store.log(self.run_id, "warning", f"teardown: {name}: {error}")
+                self._log("warning", said("engine.teardown_failed", instrument=name, error=said_of(error)))
 
 
 def noted(record: StepRecord) -> Said:

@@ -11,7 +11,7 @@ from app.procedures.model import Step
 from app.steps.kind import Checker, Context, Outcome, Scope, StepKind, ended_on
 from app.storage.store import StepRecord
 from drivers.errors import said_of
-from drivers.texts import said, said_in, said_term, text
+from drivers.texts import render, said, said_in, said_term
 
 
 def check(checker: Checker, step: Step, scope: Scope) -> None:
@@ -27,7 +27,8 @@ def run(occurrence: Occurrence, ctx: Context) -> Outcome:
     except CalibrationRefused as refused:
         return ended_on("failed", said_of(refused), ctx.lang)
     if status == "aborted":
-        raise RunAborted(text("engine.included_aborted", ctx.lang, path=occurrence.path))
+        aborted = said("engine.included_aborted", path=occurrence.path)
+        raise RunAborted(render(aborted, ctx.lang), aborted)
     ended, ended_said = said_in(said("engine.included_ended", status=said_term("status", status)), ctx.lang)
     return Outcome(StepRecord("passed" if status == "passed" else "failed", note=ended, note_said=ended_said))
 

@@ -20,6 +20,7 @@ from drivers.operator import ScriptedOperator
 from drivers.protocols import SafeState
 from drivers.sim.bench import SimulatedBench
 from drivers.sim.modbus_server import FaultPlan
+from drivers.texts import rendered
 
 PROCEDURE = """\
 schema: npo-procedure/1
@@ -88,7 +89,9 @@ def test_what_moves_is_made_safe_first_and_a_failure_stops_nothing(tmp_path: Pat
     engine = Engine(procedure, store, run_id, instruments, operator, parameters={}, site=site, device_serial="SN-1")
     assert engine.run().status == "passed"
     assert made_safe == ["platform", "sa1", "voltmeter_x"]
-    warnings = [entry["message"] for entry in store.show_run(run_id)["log"] if entry["kind"] == "warning"]
+    warnings = [
+        rendered(e["message"], e["said"], "en") for e in store.show_run(run_id)["log"] if e["kind"] == "warning"
+    ]
     assert warnings == ["teardown: platform: platform on nowhere: no reply"]
 
 
@@ -124,5 +127,7 @@ def test_sa1_goes_back_to_a_though_the_platform_does_not_answer(tmp_path: Path, 
         session.bench.close()
     assert result.status == "passed"
     assert sa1 == "a", "SA1 was made safe after the platform's failure"
-    warnings = [entry["message"] for entry in store.show_run(run_id)["log"] if entry["kind"] == "warning"]
+    warnings = [
+        rendered(e["message"], e["said"], "en") for e in store.show_run(run_id)["log"] if e["kind"] == "warning"
+    ]
     assert len(warnings) == 1 and warnings[0].startswith("teardown: platform: platform on 127.0.0.1:")

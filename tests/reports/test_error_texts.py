@@ -99,8 +99,9 @@ def latin_words(reason: str) -> list[str]:
 
 
 def pdftotext(path: Path) -> str:
+    """The PDF's words, a word the page hyphenated at a line's end joined again."""
     text = subprocess.run(["pdftotext", str(path), "-"], capture_output=True, text=True, check=True).stdout
-    return " ".join(text.split())
+    return re.sub(r"(\w)\u2010 (\w)", r"\1\2", " ".join(text.split()))
 
 
 def test_the_campaigns_errors_read_in_the_protocols_language(rendered: Rendered, tmp_path: Path) -> None:

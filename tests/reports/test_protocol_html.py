@@ -73,9 +73,9 @@ def test_instruments_with_serial_and_due_dates_overdue_marked(
 
 
 def test_deviations_notes_warnings(ru: str, en: str) -> None:
-    assert re.search(rf"{re.escape(RETRIED)} 1 ошибка platform on [^ ]+ unit 1: exception reply 4 .* повторён", ru)
+    assert re.search(rf"{re.escape(RETRIED)} 1 ошибка platform \([^ ]+, адрес 1\): ответ-исключение 4 .* повторён", ru)
     assert f"{SKIPPED} 2 пропущен «{SKIP_REASON}» (слова оператора)" in ru
-    assert re.search(rf"{re.escape(NOTED)} вольтметр, снимавший сигнал ДУС, отказал: voltmeter_y on ", ru)
+    assert re.search(rf"{re.escape(NOTED)} вольтметр, снимавший сигнал ДУС, отказал: voltmeter_y \(", ru)
     assert f"quadrant: срок поверки истёк {OVERDUE}" in ru
     assert "Deviations from the method, remarks" in en and "retried" in en
 

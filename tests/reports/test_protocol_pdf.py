@@ -44,8 +44,9 @@ def test_cyrillic_intact_and_selectable(pages: dict[str, list[str]]) -> None:
 
 
 def pdftotext(path) -> str:
+    """The PDF's words, a word the page hyphenated at a line's end joined again."""
     done = subprocess.run(["pdftotext", "-layout", str(path), "-"], capture_output=True, text=True, check=True)
-    return " ".join(done.stdout.split())
+    return re.sub(r"(\w)\u2010 (\w)", r"\1\2", " ".join(done.stdout.split()))
 
 
 def test_the_test_conditions_are_each_runs_room_in_either_language(rendered: Rendered) -> None:
