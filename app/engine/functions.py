@@ -6,7 +6,7 @@ Each declares its inputs and outputs with units so a procedure is checked before
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
