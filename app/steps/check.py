@@ -10,7 +10,7 @@ from app.procedures import fields as f
 from app.procedures.model import Step
 from app.steps.kind import LIMITS, Checker, Context, Outcome, Scope, StepKind, judge, limits
 from app.storage.store import StepRecord
-from drivers.texts import text
+from drivers.texts import said, said_in
 
 
 def check(checker: Checker, step: Step, scope: Scope) -> None:
@@ -24,9 +24,15 @@ def run(occurrence: Occurrence, ctx: Context) -> Outcome:
     judged = judge(spec, occurrence, ctx, value, low, high)
     name = spec.get("name") or str(spec["value"]).lstrip("$")
     measurement = judged.measurement(name, value, spec["unit"], low, high)
-    note = text("decision.unknown_u", ctx.lang) if judged.unknown_u and judged.verdict != "fail" else ""
+    unknown_u = judged.unknown_u and judged.verdict != "fail"
+    note, note_said = said_in(said("decision.unknown_u"), ctx.lang) if unknown_u else ("", "")
     return Outcome(
-        StepRecord("failed" if judged.verdict == "fail" else "passed", measurements=[measurement], note=note)
+        StepRecord(
+            "failed" if judged.verdict == "fail" else "passed",
+            measurements=[measurement],
+            note=note,
+            note_said=note_said,
+        )
     )
 
 

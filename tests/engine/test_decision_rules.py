@@ -16,6 +16,7 @@ from app.procedures.shipped import shipped_paths
 from app.session import Bench, Session
 from app.station import accuracy_u_deg, parse_station
 from drivers.operator import ScriptedOperator
+from drivers.texts import rendered
 
 TOLERANCE = 0.5
 U = 0.1
@@ -145,8 +146,9 @@ def test_the_station_chooses_where_the_procedure_does_not(store, tmp_path) -> No
     plain = by_station["plain"]
     assert (plain["verdict"], plain["decision_rule"], plain["rule_origin"]) == ("conditional", "guarded", "station")
     assert plain["expanded_uncertainty"] is None
-    note = next(s["note"] for s in info["steps"] if s["path"] == "plain")
-    assert "uncertainty is not known" in note
+    step = next(s for s in info["steps"] if s["path"] == "plain")
+    assert "uncertainty is not known" in step["note"]
+    assert rendered(step["note"], step["note_said"], "ru").startswith("неопределённость значения не известна")
 
 
 def test_the_procedures_rule_goes_before_the_stations(store, tmp_path) -> None:
