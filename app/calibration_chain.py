@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from app.errors import NpoError
 from app.storage.lab import Unreachable, copy_calibration_run, lab_server
 from app.storage.store import Store
-from drivers.texts import Said, said
+from drivers.texts import Said, render, said, said_significant, verbatim
 
 FIELDS: dict[str, tuple[str, str, str]] = {
     "accel_x_zero_v": ("accel_x", "zero", "V"),
@@ -50,7 +50,13 @@ when the device has no calibration at all."""
 
 
 class CalibrationRefused(NpoError):
-    """The run cannot take a calibration it can stand behind; an override with a reason may start it."""
+    """The run cannot take a calibration it can stand behind; an override with a reason may start it.
+    ``said``, why, as the catalogue says it (the run's language at the terminal and in the console); its
+    message in English, for a log or a command that knows no language."""
+
+    def __init__(self, why: Said) -> None:
+        super().__init__(render(why, "en"))
+        self.said = why
 
 
 @dataclass(frozen=True)
@@ -133,31 +139,31 @@ def calibration_for(
     today = today or dt.datetime.now(dt.UTC).date()
     latest, unreachable = _latest_in_the_lab(store, device)
     if latest is None:
-        problem = f"device {device} has no passed stage-1 calibration in this database"
+        problem = said("calibration.none", device=device)
         if unreachable is not None:
-            problem = (
-                f"device {device} has no passed stage-1 calibration in this station's journal, and the lab's "
-                f"server, which may hold one made on another bench, cannot be reached ({unreachable})"
-            )
+            problem = said("calibration.none_journal", device=device, unreachable=verbatim(unreachable, "en"))
         if reason is None:
-            raise CalibrationRefused(f"{problem}: run stage 1 first, or override with a written reason")
+            raise CalibrationRefused(said("calibration.run_stage1", problem=problem))
         return CalibrationInForce(None, None, _nominal(wanted, parameters, problem), reason, unreachable)
     run_id, created = latest
     values = recorded_values(store, run_id)
     missing = sorted(wanted - set(values))
     if missing:
         raise CalibrationRefused(
-            f"device {device}: its latest passed calibration (run {run_id} of {created[:10]}) lacks "
-            f"{', '.join(missing)}, which this procedure takes"
+            said("calibration.lacks", device=device, run=run_id, date=created[:10], fields=", ".join(missing))
         )
     age = _age_days(created, today)
     if validity_days is not None and age > validity_days:
-        problem = (
-            f"device {device}: its latest passed calibration (run {run_id} of {created[:10]}) is {age} days old, "
-            f"beyond the station's calibration_validity_days of {validity_days:g}"
+        problem = said(
+            "calibration.too_old",
+            device=device,
+            run=run_id,
+            date=created[:10],
+            age=age,
+            validity_days=said_significant(validity_days),
         )
         if reason is None:
-            raise CalibrationRefused(f"{problem}: calibrate it again, or override with a written reason")
+            raise CalibrationRefused(said("calibration.again", problem=problem))
         return CalibrationInForce(run_id, created, {k: values[k] for k in wanted}, reason, unreachable)
     return CalibrationInForce(run_id, created, {k: values[k] for k in wanted}, unreachable=unreachable)
 
@@ -172,13 +178,13 @@ def values_of_run(
     """The calibration a run recorded at its start, again (a resumed run takes the same one)."""
     if calibration_run_id is None:
         if override is None:
-            raise CalibrationRefused("the run recorded no calibration at its start, and takes one")
-        return _nominal(wanted, parameters, "the run took the nominal values")
+            raise CalibrationRefused(said("calibration.not_recorded"))
+        return _nominal(wanted, parameters, said("calibration.took_nominal"))
     values = recorded_values(store, calibration_run_id)
     return {k: values[k] for k in wanted if k in values}
 
 
-def _nominal(wanted: frozenset[str], parameters: Mapping[str, object], problem: str) -> dict[str, float]:
+def _nominal(wanted: frozenset[str], parameters: Mapping[str, object], problem: Said) -> dict[str, float]:
     values: dict[str, float] = {}
     for name in sorted(wanted):
         if FIELDS[name][1] == "zero":
@@ -187,7 +193,7 @@ def _nominal(wanted: frozenset[str], parameters: Mapping[str, object], problem: 
         nominal = parameters.get(NOMINAL_SCALE_PARAMETERS[name])
         if isinstance(nominal, bool) or not isinstance(nominal, (int, float)):
             raise CalibrationRefused(
-                f"{problem}, and the procedure has no nominal {NOMINAL_SCALE_PARAMETERS[name]} to take for {name}"
+                said("calibration.no_nominal", problem=problem, parameter=NOMINAL_SCALE_PARAMETERS[name], field=name)
             )
         values[name] = float(nominal)
     return values

@@ -603,6 +603,49 @@ TEXTS: dict[str, dict[str, str]] = {
         "(run {run}); calibrations made on other benches were not looked at",
     },
     "engine.warning": {"ru": "ВНИМАНИЕ: {warning}", "en": "WARNING: {warning}"},
+    # why a run may not take the device's calibration (app.calibration_chain.CalibrationRefused)
+    "calibration.none": {
+        "ru": "у изделия {device} в этой базе нет пройденной калибровки (этап 1)",
+        "en": "device {device} has no passed stage-1 calibration in this database",
+    },
+    "calibration.none_journal": {
+        "ru": "у изделия {device} в журнале этой станции нет пройденной калибровки (этап 1), а сервер "
+        "лаборатории, где может быть калибровка с другого стенда, недоступен ({unreachable})",
+        "en": "device {device} has no passed stage-1 calibration in this station's journal, and the lab's "
+        "server, which may hold one made on another bench, cannot be reached ({unreachable})",
+    },
+    "calibration.run_stage1": {
+        "ru": "{problem}: сначала выполните этап 1 или начните с письменно указанной причиной",
+        "en": "{problem}: run stage 1 first, or override with a written reason",
+    },
+    "calibration.lacks": {
+        "ru": "изделие {device}: в его последней пройденной калибровке (прогон {run} от {date}) нет "
+        "{fields}, которые нужны этой методике",
+        "en": "device {device}: its latest passed calibration (run {run} of {date}) lacks {fields}, "
+        "which this procedure takes",
+    },
+    "calibration.too_old": {
+        "ru": "изделие {device}: его последней пройденной калибровке (прогон {run} от {date}) {age} сут., "
+        "больше срока действия калибровки, заданного станцией ({validity_days} сут.)",
+        "en": "device {device}: its latest passed calibration (run {run} of {date}) is {age} days old, "
+        "beyond the station's calibration_validity_days of {validity_days}",
+    },
+    "calibration.again": {
+        "ru": "{problem}: откалибруйте его снова или начните с письменно указанной причиной",
+        "en": "{problem}: calibrate it again, or override with a written reason",
+    },
+    "calibration.not_recorded": {
+        "ru": "прогон не записал калибровку при начале, а она ему нужна",
+        "en": "the run recorded no calibration at its start, and takes one",
+    },
+    "calibration.took_nominal": {
+        "ru": "прогон взял номинальные значения",
+        "en": "the run took the nominal values",
+    },
+    "calibration.no_nominal": {
+        "ru": "{problem}, а в методике нет номинального {parameter} для {field}",
+        "en": "{problem}, and the procedure has no nominal {parameter} to take for {field}",
+    },
     # why a series' harmonic fit gave no εN (app.steps.series, app.maths.harmonic)
     "harmonic.failed": {"ru": "гармонический МНК не дал εN: {detail}", "en": "the harmonic fit gave no εN: {detail}"},
     "harmonic.too_few": {
@@ -1014,7 +1057,9 @@ def decimal(value: float, digits: int, lang: str) -> str:
 Said = dict[str, Any]
 """What a recorded note or log entry says, so that it can be said again in either language: a
 catalogue text (``{"key": …, "values": {…}}``, a value itself a `Said` or plain), a closed vocabulary's
-word (``{"term": [kind, key]}``), a number with its unit (``{"quantity": [value, unit]}``), the operator's words as typed (``{"operator": …}``), or a message
+word (``{"term": [kind, key]}``), a number with its unit (``{"quantity": [value, unit]}``), a number
+inside a message to fixed decimals or significant digits (``{"decimal": [value, digits]}``,
+``{"significant": [value, digits]}``: a decimal comma in Russian), the operator's words as typed (``{"operator": …}``), or a message
 in its own words (``{"verbatim": …}``: an instrument's error, say); a list of them is said one after
 another, joined by "; "."""
 
@@ -1029,6 +1074,17 @@ def said_term(kind: str, key: str) -> Said:
 
 def said_quantity(value: float, unit: str) -> Said:
     return {"quantity": [value, unit]}
+
+
+def said_decimal(value: float, digits: int) -> Said:
+    """``value`` with ``digits`` decimals in the language it is said in (`decimal`)."""
+    return {"decimal": [value, digits]}
+
+
+def said_significant(value: float, digits: int = 6) -> Said:
+    """``value`` to ``digits`` significant digits in the language it is said in (`significant`); six, as
+    ``{:g}`` gives them, unless told."""
+    return {"significant": [value, digits]}
 
 
 def operator_words(words: str) -> Said:
@@ -1057,6 +1113,10 @@ def render(what: Said | list[Said], lang: str, *, marked: bool = False) -> str:
         return term(what["term"][0], what["term"][1], lang)
     if "quantity" in what:
         return quantity(what["quantity"][0], what["quantity"][1], lang)
+    if "decimal" in what:
+        return decimal(float(what["decimal"][0]), int(what["decimal"][1]), lang)
+    if "significant" in what:
+        return significant(float(what["significant"][0]), int(what["significant"][1]), lang)
     values = {
         name: render(value, lang, marked=marked) if isinstance(value, (dict, list)) else value
         for name, value in what["values"].items()

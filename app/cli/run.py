@@ -10,6 +10,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from app.calibration_chain import CalibrationRefused
 from app.cli.arguments import (
     LANG_HELP,
     add_db,
@@ -34,7 +35,7 @@ from app.storage.connection import is_server, shown
 from app.storage.journal import JournaledStore, lab_station_id, station_store
 from app.storage.store import Store, count_states
 from drivers.operator import TerminalOperator
-from drivers.texts import limits, number, quantity, term, text
+from drivers.texts import limits, number, quantity, render, term, text
 
 
 def _add_bench(parser: argparse.ArgumentParser, required: bool) -> None:
@@ -250,7 +251,10 @@ def _run(args: argparse.Namespace) -> int:
         session = Session(
             store, bench, listener=progress_of(args, bench), calibration_override=args.calibration_override
         )
-        run_id = session.start(procedure, args.device, args.operator, overrides)
+        try:
+            run_id = session.start(procedure, args.device, args.operator, overrides)
+        except CalibrationRefused as refused:
+            raise NpoError(render(refused.said, bench.lang)) from None
         shown_start = {"procedure": procedure.id, "version": procedure.version, "device": args.device}
         print(text("terminal.started", bench.lang, run_id=run_id, **shown_start))
         result = session.run(procedure, run_id)

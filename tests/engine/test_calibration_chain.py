@@ -7,9 +7,13 @@ from __future__ import annotations
 import datetime as dt
 import html
 import json
+import re
 from pathlib import Path
 
 import pytest
+from fastapi.testclient import TestClient
+from support.engine_support import NO_INSTRUMENTS
+from support.scripts import foreign
 
 from app.calibration_chain import CalibrationRefused, calibration_for
 from app.cli.main import main
@@ -19,8 +23,10 @@ from app.reports import registry
 from app.reports.protocol import build
 from app.reports.render import render_html
 from app.session import Bench, Session
-from app.station import load_station
+from app.station import load_station, parse_station
 from app.storage.store import Store, inserted
+from app.web.console import Console
+from app.web.server import create_app
 from drivers.sim.bench import SimulatedBench
 
 ONE_POSITION = {"psi_values": [45], "theta_values": [15], "phi_values": [-15]}
@@ -167,3 +173,29 @@ def test_what_is_missing_is_named(store: Store) -> None:
         "accel_x_zero_v": 0.0,
         "accel_y_zero_v": 0.0,
     }
+
+
+def test_the_refusal_is_said_in_the_runs_language_at_the_terminal(tmp_path: Path, capsys) -> None:
+    station = tmp_path / "station.yaml"
+    station.write_text(NO_INSTRUMENTS, encoding="utf-8")
+    database = tmp_path / "npo.sqlite"
+    command = ["run", "stage3_kpa5", "--station", str(station), "--db", str(database), "--device", DEVICE]
+    assert main([*command, "--operator", "Иванов", "--lang", "ru"]) == 2
+    said = capsys.readouterr().err.splitlines()[-1]
+    assert f"у изделия {DEVICE} в этой базе нет пройденной калибровки (этап 1): сначала выполните этап 1" in said
+    assert not foreign(said.removeprefix("npo: "), "ru")
+    assert main([*command, "--operator", "Ivanov", "--lang", "en"]) == 2
+    assert "has no passed stage-1 calibration in this database: run stage 1 first" in capsys.readouterr().err
+
+
+def test_the_refusal_is_said_in_the_consoles_language(tmp_path: Path) -> None:
+    console = Console(tmp_path / "npo.sqlite", parse_station(NO_INSTRUMENTS, "test-station.yaml"), False, lang="ru")
+    with TestClient(create_app(console), base_url="http://127.0.0.1:8000", follow_redirects=False) as client:
+        csrf = re.search(r'name="csrf_token" value="([^"]+)"', client.get("/start").text)
+        assert csrf is not None
+        form = {"csrf_token": csrf[1], "procedure": "stage3_kpa5", "device": DEVICE, "operator": "Иванов"}
+        refused = client.post("/start", data=form)
+    assert refused.status_code == 400
+    page = html.unescape(refused.text)
+    assert "нет пройденной калибровки (этап 1): сначала выполните этап 1 или начните с письменно указанной" in page
+    assert "run stage 1 first" not in page

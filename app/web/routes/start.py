@@ -18,6 +18,8 @@ from app.procedures.model import Procedure
 from app.web import i18n
 from app.web.console import actor_of, checked_form, console_of, current_session, is_htmx, lang_of, see_other
 from app.web.runs import ConsoleBusy, parse_overrides, yaml_text
+from drivers.errors import said_of
+from drivers.texts import render
 
 router = APIRouter()
 
@@ -146,7 +148,7 @@ async def start(request: Request) -> Response:
             request,
             400,
             procedure_name=name,
-            error=str(error),
+            error=render(said_of(error), lang_of(request)),
             values=values,
             device=device,
             operator=operator,
