@@ -709,6 +709,85 @@ TEXTS: dict[str, dict[str, str]] = {
         "en": "Ψ = {psi}° implies an Earth-rate projection of {projection}·Ω_E, but the rate sensor (ДУС) "
         "amplitude shows {measured}·Ω_E: the inputs are not of one position (check Θ, Φ and the rate sensor (ДУС) scale)",
     },
+    "solver.pole": {
+        "ru": "уравнение для Ψ вырождается (на полюсе скорость вращения Земли не даёт азимута)",
+        "en": "the equation for Ψ degenerates (at the pole the Earth rate gives no azimuth)",
+    },
+    "solver.no_root": {
+        "ru": "ни один азимут не согласуется с Θ = {theta}°, Φ = {phi}°, εN = {eps_n}° при φ0 = {lat}°",
+        "en": "no azimuth is consistent with Θ = {theta}°, Φ = {phi}°, εN = {eps_n}° at φ0 = {lat}°",
+    },
+    "solver.opposite": {
+        "ru": "ни один азимут не согласуется с входными данными: проекция скорости вращения Земли была бы "
+        "направлена против εN при обоих корнях",
+        "en": "no azimuth is consistent with these inputs: the Earth-rate projection would point opposite to εN "
+        "for both roots",
+    },
+    "solver.ill_conditioned": {
+        "ru": "Ψ здесь плохо обусловлен: dΨ/dεN = {gain} больше {max_gain} (два корня уравнения почти совпадают)",
+        "en": "Ψ is ill-conditioned here: dΨ/dεN = {gain} exceeds {max_gain} (the two roots of the seed's "
+        "equation nearly coincide)",
+    },
+    "solver.ambiguous": {
+        "ru": "азимут неоднозначен: системе удовлетворяют и {first}°, и {second}°; держите Θ и Φ в пределах ±(15…20)°",
+        "en": "ambiguous azimuth: both {first}° and {second}° satisfy the seed's system; keep Θ and Φ within ±(15…20)°",
+    },
+    "solver.root_projection_low": {
+        "ru": "проекция скорости вращения Земли на плоскость XY при Ψ = {psi}° всего {projection}·Ω_E = "
+        "{projection_dph} °/ч, ниже порога {threshold}·Ω_E = {threshold_dph} °/ч: εN не несёт азимута",
+        "en": "the Earth-rate projection on the XY plane implied by Ψ = {psi}° is only {projection}·Ω_E = "
+        "{projection_dph} °/h, below the threshold {threshold}·Ω_E = {threshold_dph} °/h: εN carries no azimuth",
+    },
+    "solver.not_simple_root": {
+        "ru": "Ψ здесь не простой корень: его чувствительности неограниченны",
+        "en": "Ψ is not a simple root here: its sensitivities are unbounded",
+    },
+    "solver.no_xy_projection": {
+        "ru": "у скорости вращения Земли нет проекции на плоскость XY: εN и его смещения не определены",
+        "en": "the Earth rate has no projection on the XY plane: εN and its shifts are undefined",
+    },
+    "solver.monte_carlo_invalid": {
+        "ru": "в {invalid} из {trials} испытаний Монте-Карло входные данные доходят до значений, при которых у "
+        "системы нет допустимого корня: их неопределённости слишком велики для этого положения",
+        "en": "in {invalid} of {trials} Monte Carlo trials the inputs reach values where the seed's system has no "
+        "valid root: their uncertainties are too wide for this position",
+    },
+    "solver.reading_not_finite": {
+        "ru": "показание {name} не является конечным числом",
+        "en": "{name} is not a finite number",
+    },
+    "solver.g_not_positive": {
+        "ru": "g = {g} м/с² должно быть положительным",
+        "en": "g = {g} m/s² must be positive",
+    },
+    "solver.a_x_beyond_g": {
+        "ru": "показание акселерометра X по модулю ({a_x} м/с²) не меньше g = {g} м/с²: такого наклона нет "
+        "(проверьте показание и калибровку акселерометра X)",
+        "en": "|a_x| = {a_x} m/s² is not below g = {g} m/s²: no tilt gives it (check the reading and the "
+        "accelerometer X calibration)",
+    },
+    "solver.tilt_beyond_g": {
+        "ru": "ускорения по осям X и Y вместе ({total} м/с²) не меньше g = {g} м/с²: такого наклона нет "
+        "(проверьте показания и калибровку акселерометров)",
+        "en": "a_x and a_y together (√(a_x² + a_y²) = {total} m/s²) are not below g = {g} m/s²: no tilt gives "
+        "them (check the readings and the accelerometers' calibration)",
+    },
+    "eps_n.bad_direction": {
+        "ru": "событие {index}: неизвестное направление {word}",
+        "en": "event {index}: direction {word} is not one of fwd, rev",
+    },
+    "eps_n.bad_slope": {
+        "ru": "событие {index}: неизвестный фронт {word}",
+        "en": "event {index}: slope {word} is not one of up, down",
+    },
+    "eps_n.angle_not_finite": {
+        "ru": "событие {index}: угол не является конечным числом",
+        "en": "event {index}: the angle is not a finite number",
+    },
+    "eps_n.no_pair": {
+        "ru": "в направлении «{direction}» нет полной пары срабатываний компаратора (вверх и вниз)",
+        "en": "direction {direction} has no complete up/down pair of comparator events",
+    },
     "series.cannot_sample_triggers": {
         "ru": "{instrument} не может снимать отсчёты по внешним импульсам: укажите sampling: clock",
         "en": "{instrument} cannot take readings on external triggers: use sampling: clock",

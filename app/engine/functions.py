@@ -14,7 +14,7 @@ from app.maths import attitude, calibration, earth, error_budgets, reference
 from app.maths.angles import angle_error_deg, wrap_360
 from app.maths.dus_signal import check_dus_signal
 from app.maths.uncertainty import Budget
-from drivers.texts import Said, render, said
+from drivers.texts import Said, render, said, said_significant
 
 
 class Refused(ValueError):
@@ -97,18 +97,15 @@ def _azimuth(
         raise Refused(
             said(
                 "solver.dus_signal_low",
-                amplitude=f"{dus_amplitude_v:.4g}",
-                multiple=f"{dus_signal_multiple:g}",
-                hysteresis=f"{comparator_hysteresis_v:.4g}",
-                noise=f"{dus_noise_v:.4g}",
-                floor=f"{signal.floor_v:.4g}",
+                amplitude=said_significant(dus_amplitude_v, 4),
+                multiple=said_significant(dus_signal_multiple),
+                hysteresis=said_significant(comparator_hysteresis_v, 4),
+                noise=said_significant(dus_noise_v, 4),
+                floor=said_significant(signal.floor_v, 4),
             )
         )
     measured = dus_amplitude_v * abs(dus_scale_dph_per_v) / earth.EARTH_RATE_DPH
-    try:
-        solved = attitude.azimuth_from(theta_deg, phi_deg, eps_n_deg, lat_deg, measured_projection=measured)
-    except attitude.AttitudeError as error:
-        raise _projection_refusal(error, theta_deg, phi_deg, eps_n_deg, lat_deg, measured) from None
+    solved = attitude.azimuth_from(theta_deg, phi_deg, eps_n_deg, lat_deg, measured_projection=measured)
     return {
         "psi_deg": solved.psi_deg,
         "gain": solved.gain,
@@ -116,35 +113,6 @@ def _azimuth(
         "measured_projection": measured,
         "signal_ratio": signal.ratio,
     }
-
-
-def _projection_refusal(
-    error: attitude.AttitudeError, theta_deg: float, phi_deg: float, eps_n_deg: float, lat_deg: float, measured: float
-) -> ValueError:
-    """The solver's refusal in both languages where the amplitude refused it; its own words else."""
-    rate = earth.EARTH_RATE_DPH
-    if measured < attitude.MIN_PROJECTION:
-        return Refused(
-            said(
-                "solver.projection_low",
-                measured=f"{measured:.4f}",
-                measured_dph=f"{measured * rate:.4f}",
-                threshold=f"{attitude.MIN_PROJECTION:g}",
-                threshold_dph=f"{attitude.MIN_PROJECTION * rate:.4f}",
-            )
-        )
-    try:
-        blind = attitude.azimuth_from(theta_deg, phi_deg, eps_n_deg, lat_deg)
-    except attitude.AttitudeError:
-        return error
-    return Refused(
-        said(
-            "solver.projection_mismatch",
-            psi=f"{blind.psi_deg:.4f}",
-            projection=f"{blind.projection:.4f}",
-            measured=f"{measured:.4f}",
-        )
-    )
 
 
 def _level_azimuth(eps_n_deg: float) -> dict[str, Any]:

@@ -26,19 +26,27 @@ PROJECTION_AGREEMENT = 0.2
 
 
 class AttitudeError(ValueError):
-    """The inputs admit no well-conditioned, unique attitude; ``candidates_deg`` where ambiguous."""
+    """The inputs admit no well-conditioned, unique attitude; ``candidates_deg`` where ambiguous.
 
-    def __init__(self, message: str, candidates_deg: tuple[float, ...] = ()) -> None:
+    ``code`` names the refusal and ``values`` the figures its message gives, so that a caller which
+    speaks the operator's language says it in its own (this package depends on nothing)."""
+
+    def __init__(
+        self, message: str, candidates_deg: tuple[float, ...] = (), *, code: str, values: dict[str, float] | None = None
+    ) -> None:
         super().__init__(message)
         self.candidates_deg = candidates_deg
+        self.code, self.values = code, dict(values or {})
 
 
 class ReadingError(ValueError):
-    """An accelerometer reading no tilt can produce; ``field`` names it (``a_x``, ``a_y``, ``g``)."""
+    """An accelerometer reading no tilt can produce; ``field`` names it (``a_x``, ``a_y``, ``g``);
+    ``code`` and ``values`` as `AttitudeError`'s."""
 
-    def __init__(self, message: str, field: str) -> None:
+    def __init__(self, message: str, field: str, *, code: str, values: dict[str, float | str] | None = None) -> None:
         super().__init__(message)
         self.field = field
+        self.code, self.values = code, dict(values or {})
 
 
 @dataclass(frozen=True)
@@ -73,18 +81,27 @@ def tilt_from_accelerations(a_x_ms2: float, a_y_ms2: float, g_ms2: float) -> Til
     """
     for name, value in (("a_x", a_x_ms2), ("a_y", a_y_ms2), ("g", g_ms2)):
         if not math.isfinite(value):
-            raise ReadingError(f"{name} = {value} is not a finite number", name)
+            raise ReadingError(
+                f"{name} = {value} is not a finite number", name, code="not_finite", values={"name": name}
+            )
     if g_ms2 <= 0.0:
-        raise ReadingError(f"g = {g_ms2} m/s² must be positive", "g")
+        raise ReadingError(f"g = {g_ms2} m/s² must be positive", "g", code="g_not_positive", values={"g": g_ms2})
     horizontal_sq = g_ms2**2 - a_x_ms2**2
     if horizontal_sq <= 0.0:
-        raise ReadingError(f"|a_x| = {abs(a_x_ms2)} m/s² is not below g = {g_ms2} m/s²", "a_x")
+        raise ReadingError(
+            f"|a_x| = {abs(a_x_ms2)} m/s² is not below g = {g_ms2} m/s²",
+            "a_x",
+            code="a_x_beyond_g",
+            values={"a_x": abs(a_x_ms2), "g": g_ms2},
+        )
     vertical_sq = horizontal_sq - a_y_ms2**2
     if vertical_sq <= 0.0:
+        total = math.hypot(a_x_ms2, a_y_ms2)
         raise ReadingError(
-            f"a_x and a_y together (√(a_x² + a_y²) = {math.hypot(a_x_ms2, a_y_ms2):.6g} m/s²) "
-            f"are not below g = {g_ms2} m/s²",
+            f"a_x and a_y together (√(a_x² + a_y²) = {total:.6g} m/s²) are not below g = {g_ms2} m/s²",
             "a_y",
+            code="tilt_beyond_g",
+            values={"total": total, "g": g_ms2},
         )
     theta = math.atan(a_x_ms2 / math.sqrt(horizontal_sq))
     phi = math.atan(a_y_ms2 / math.sqrt(vertical_sq))
@@ -152,19 +169,23 @@ def azimuth_from(
             raise AttitudeError(
                 f"the ДУС amplitude shows an Earth-rate projection on the XY plane of only "
                 f"{measured_projection:.4f}·Ω_E = {measured_projection * EARTH_RATE_DPH:.4f} °/h, below the "
-                f"threshold {min_projection:g}·Ω_E = {min_projection * EARTH_RATE_DPH:.4f} °/h: εN carries no azimuth"
+                f"threshold {min_projection:g}·Ω_E = {min_projection * EARTH_RATE_DPH:.4f} °/h: εN carries no azimuth",
+                code="measured_projection_low",
+                values={"measured": measured_projection, "threshold": min_projection},
             )
     a1, b1, c1, a2, b2, c2 = _coefficients(
         math.radians(theta_deg), math.radians(phi_deg), math.radians(eps_n_deg), math.radians(lat_deg)
     )
     radius = math.hypot(a1, b1)
     if radius < 1e-9:
-        raise AttitudeError("the equation for Ψ degenerates (at the pole the Earth rate gives no azimuth)")
+        raise AttitudeError("the equation for Ψ degenerates (at the pole the Earth rate gives no azimuth)", code="pole")
     cosine = -c1 / radius
     if abs(cosine) > 1.0:
         raise AttitudeError(
             f"no azimuth is consistent with Θ = {theta_deg:.4f}°, Φ = {phi_deg:.4f}°, "
-            f"εN = {eps_n_deg:.4f}° at φ0 = {lat_deg:.4f}°"
+            f"εN = {eps_n_deg:.4f}° at φ0 = {lat_deg:.4f}°",
+            code="no_root",
+            values={"theta_deg": theta_deg, "phi_deg": phi_deg, "eps_n_deg": eps_n_deg, "lat_deg": lat_deg},
         )
     alpha = math.atan2(b1, a1)
     spread = math.acos(cosine)
@@ -175,14 +196,17 @@ def azimuth_from(
     if projections[best] <= 0.0:
         raise AttitudeError(
             "no azimuth is consistent with these inputs: the Earth-rate projection would point "
-            "opposite to εN for both roots"
+            "opposite to εN for both roots",
+            code="opposite",
         )
     slope = radius * math.sin(spread)
     gain = projections[best] / slope if slope > 0.0 else math.inf
     if gain > MAX_GAIN:
         raise AttitudeError(
             f"Ψ is ill-conditioned here: dΨ/dεN = {gain:.3g} exceeds {MAX_GAIN:g} "
-            "(the two roots of the seed's equation nearly coincide)"
+            "(the two roots of the seed's equation nearly coincide)",
+            code="ill_conditioned",
+            values={"gain": gain, "max_gain": MAX_GAIN},
         )
     candidates = tuple(sorted(wrap_360(math.degrees(psi)) for psi in roots))
     if projections[other] >= min_projection:
@@ -190,12 +214,20 @@ def azimuth_from(
             f"ambiguous azimuth: both {candidates[0]:.6f}° and {candidates[1]:.6f}° satisfy the "
             "seed's system; keep Θ and Φ within ±(15…20)°",
             candidates,
+            code="ambiguous",
+            values={"first_deg": candidates[0], "second_deg": candidates[1]},
         )
     if projections[best] < min_projection:
         raise AttitudeError(
             f"the Earth-rate projection on the XY plane implied by Ψ = {wrap_360(math.degrees(roots[best])):.4f}° is only "
             f"{projections[best]:.4f}·Ω_E = {projections[best] * EARTH_RATE_DPH:.4f} °/h, below the threshold "
-            f"{min_projection:g}·Ω_E = {min_projection * EARTH_RATE_DPH:.4f} °/h: εN carries no azimuth"
+            f"{min_projection:g}·Ω_E = {min_projection * EARTH_RATE_DPH:.4f} °/h: εN carries no azimuth",
+            code="root_projection_low",
+            values={
+                "psi_deg": wrap_360(math.degrees(roots[best])),
+                "projection": projections[best],
+                "threshold": min_projection,
+            },
         )
     if (
         measured_projection is not None
@@ -204,7 +236,13 @@ def azimuth_from(
         raise AttitudeError(
             f"Ψ = {wrap_360(math.degrees(roots[best])):.4f}° implies an Earth-rate projection of "
             f"{projections[best]:.4f}·Ω_E, but the ДУС amplitude shows {measured_projection:.4f}·Ω_E: the "
-            "inputs are not of one position (check Θ, Φ and the ДУС scale)"
+            "inputs are not of one position (check Θ, Φ and the ДУС scale)",
+            code="projection_mismatch",
+            values={
+                "psi_deg": wrap_360(math.degrees(roots[best])),
+                "projection": projections[best],
+                "measured": measured_projection,
+            },
         )
     return Azimuth(wrap_360(math.degrees(roots[best])), gain, projections[best])
 
@@ -282,7 +320,7 @@ def psi_sensitivities(
     a1, b1, _, _, _, _ = _coefficients(theta, phi, eps, lat)
     slope = -a1 * math.sin(psi) + b1 * math.cos(psi)
     if abs(slope) < 1e-12:
-        raise AttitudeError("Ψ is not a simple root here: its sensitivities are unbounded")
+        raise AttitudeError("Ψ is not a simple root here: its sensitivities are unbounded", code="not_simple_root")
     c_psi, s_psi = math.cos(psi), math.sin(psi)
     partials = {
         name: -(d_a1 * c_psi + d_b1 * s_psi + d_c1) / slope
@@ -308,7 +346,9 @@ def axis_tilt_eps_n_shift(psi_deg: float, theta_deg: float, phi_deg: float, lat_
     omega_x, omega_y, omega_z = earth_rate_body(psi_deg, theta_deg, phi_deg, lat_deg)
     horizontal_sq = omega_x**2 + omega_y**2
     if horizontal_sq < 1e-18:
-        raise AttitudeError("the Earth rate has no projection on the XY plane: εN and its shifts are undefined")
+        raise AttitudeError(
+            "the Earth rate has no projection on the XY plane: εN and its shifts are undefined", code="no_xy_projection"
+        )
     return omega_z * omega_y / horizontal_sq, -omega_z * omega_x / horizontal_sq
 
 

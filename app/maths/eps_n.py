@@ -30,7 +30,12 @@ _QUARTER_TURN_DEG = {("fwd", "up"): 90.0, ("fwd", "down"): -90.0, ("rev", "up"):
 
 
 class EpsNError(ValueError):
-    """The events do not give εN: a direction without a complete up/down pair, a bad word."""
+    """The events do not give εN: a direction without a complete up/down pair, a bad word; ``code`` and
+    ``values`` name the refusal and its figures for a caller that says it in the operator's language."""
+
+    def __init__(self, message: str, *, code: str, values: dict[str, object] | None = None) -> None:
+        super().__init__(message)
+        self.code, self.values = code, dict(values or {})
 
 
 @dataclass(frozen=True)
@@ -62,11 +67,23 @@ def _check(events: Iterable[Event]) -> list[Event]:
     checked = []
     for index, event in enumerate(events, start=1):
         if event.direction not in DIRECTIONS:
-            raise EpsNError(f"event {index}: direction {event.direction!r} is not one of fwd, rev")
+            raise EpsNError(
+                f"event {index}: direction {event.direction!r} is not one of fwd, rev",
+                code="bad_direction",
+                values={"index": index, "word": repr(event.direction)},
+            )
         if event.slope not in SLOPES:
-            raise EpsNError(f"event {index}: slope {event.slope!r} is not one of up, down")
+            raise EpsNError(
+                f"event {index}: slope {event.slope!r} is not one of up, down",
+                code="bad_slope",
+                values={"index": index, "word": repr(event.slope)},
+            )
         if not math.isfinite(event.angle_deg):
-            raise EpsNError(f"event {index}: angle {event.angle_deg} is not a finite number")
+            raise EpsNError(
+                f"event {index}: angle {event.angle_deg} is not a finite number",
+                code="angle_not_finite",
+                values={"index": index},
+            )
         checked.append(event)
     return checked
 
@@ -138,7 +155,11 @@ def eps_n_from_events(events: Iterable[Event], chatter_deg: float = CHATTER_DEG)
         removed += chatter
         ignored += lone
         if not pairs[direction]:
-            raise EpsNError(f"direction {direction} has no complete up/down pair of comparator events")
+            raise EpsNError(
+                f"direction {direction} has no complete up/down pair of comparator events",
+                code="no_pair",
+                values={"direction": direction},
+            )
     n = min(len(pairs["fwd"]), len(pairs["rev"]))
     fwd, rev = pairs["fwd"][-n:], pairs["rev"][:n]
     estimates = [angle for pair in fwd + rev for angle in pair]

@@ -159,7 +159,9 @@ def psi_monte_carlo(
     if invalid:
         raise AttitudeError(
             f"in {invalid} of {trials} Monte Carlo trials the inputs reach values where the seed's system has no "
-            "valid root: their uncertainties are too wide for this position"
+            "valid root: their uncertainties are too wide for this position",
+            code="monte_carlo_invalid",
+            values={"invalid": invalid, "trials": trials},
         )
     offsets = (solved - psi + 180.0) % 360.0 - 180.0
     for row in inputs.extra:

@@ -6,12 +6,12 @@ from __future__ import annotations
 
 from app.engine.functions import FUNCTIONS
 from app.engine.plan import Occurrence
+from app.engine.refusals import reason_of
 from app.engine.values import MissingValue
 from app.procedures import fields as f
 from app.procedures.model import Ref, Step
 from app.steps.kind import Checker, Context, Outcome, Produced, Scope, StepKind, ended_on
 from app.storage.store import Calibration, StepRecord
-from drivers.errors import said_of
 from drivers.texts import said
 from drivers.vocabulary import SENSORS
 
@@ -73,7 +73,7 @@ def run(occurrence: Occurrence, ctx: Context) -> Outcome:
     try:
         outputs = function.run(**inputs)
     except (ValueError, TypeError, ArithmeticError) as error:
-        return ended_on("failed", said("engine.of", what=function.name, reason=said_of(error)), ctx.lang)
+        return ended_on("failed", said("engine.of", what=function.name, reason=reason_of(error)), ctx.lang)
     calibrations = []
     if spec.get("calibration"):
         sensor, phase = spec["calibration"]["sensor"], spec["calibration"].get("phase", "after")

@@ -23,6 +23,7 @@ from typing import Any
 
 from app.engine.events import SeriesProgressed, TripSeen
 from app.engine.plan import Occurrence
+from app.engine.refusals import reason_of
 from app.engine.sampled_series import SAMPLINGS, CannotSample, SampledSeries, reported, run_sampled_series
 from app.engine.values import Values
 from app.maths.eps_n import EpsNError, Event, eps_n_from_events
@@ -113,7 +114,7 @@ def run(occurrence: Occurrence, ctx: Context) -> Outcome:
     try:
         result = eps_n_from_events(Event(*row) for row in rows)
     except EpsNError as error:
-        return ended_on("failed", said_of(error), ctx.lang, events=rows)
+        return ended_on("failed", reason_of(error), ctx.lang, events=rows)
     chosen = reported(result, series.fit, series.sampling)
     produced: dict[str, Any] = {
         "": chosen.eps_n_deg,

@@ -77,7 +77,7 @@ def test_a_normal_position_passes_with_the_guard_active(tmp_path: Path, store: S
             "en",
             r"^azimuth: the rate sensor \(ДУС\) signal's amplitude 0\.1\d+ V is below 3 × \(hysteresis 0\.05 V \+ noise 0\.001 V\)",
         ),
-        ("ru", r"^azimuth: амплитуда сигнала ДУС 0\.1\d+ В меньше 3 × \(гистерезис 0\.05 В \+ шум 0\.001 В\)"),
+        ("ru", r"^azimuth: амплитуда сигнала ДУС 0,1\d+ В меньше 3 × \(гистерезис 0,05 В \+ шум 0,001 В\)"),
     ],
 )
 def test_a_weak_dus_signal_is_refused_by_the_signal_guard(
@@ -194,14 +194,14 @@ def test_the_runs_azimuth_function_at_the_amplitude_edge_both_ways() -> None:
     with pytest.raises(Refused) as refused:
         _azimuth_at(floor * (1 - 1e-9), scale)
     assert "0.153 V" in render(refused.value.said, "en")
-    assert "меньше 3 × (гистерезис 0.05 В + шум 0.001 В)" in render(refused.value.said, "ru")
+    assert "меньше 3 × (гистерезис 0,05 В + шум 0,001 В)" in render(refused.value.said, "ru")
 
 
 def test_the_runs_azimuth_function_at_the_projection_threshold_both_ways() -> None:
     """The amplitude well clear of the comparator, but the projection it shows (amplitude × scale / Ω_E) just
     above and just below the solver's threshold: given, then refused with the figures in both languages."""
-    from app.engine.functions import Refused
-    from app.maths.attitude import MIN_PROJECTION
+    from app.engine.refusals import reason_of
+    from app.maths.attitude import MIN_PROJECTION, AttitudeError
 
     lat = math.degrees(math.acos(MIN_PROJECTION * (1 + 1e-6)))  # at level the projection is cos φ0
     amplitude = 0.6
@@ -209,7 +209,7 @@ def test_the_runs_azimuth_function_at_the_projection_threshold_both_ways() -> No
     given = _azimuth_at(amplitude, at_threshold * (1 + 1e-6), lat)
     assert given["measured_projection"] == pytest.approx(MIN_PROJECTION, rel=1e-5)
     assert given["psi_deg"] == pytest.approx(60.0)
-    with pytest.raises(Refused) as refused:
+    with pytest.raises(AttitudeError) as refused:
         _azimuth_at(amplitude, at_threshold * (1 - 1e-6), lat)
-    assert "below the threshold 0.05·Ω_E" in render(refused.value.said, "en")
-    assert "ниже порога 0.05·Ω_E" in render(refused.value.said, "ru")
+    assert "below the threshold 0.05·Ω_E" in render(reason_of(refused.value), "en")
+    assert "ниже порога 0,05·Ω_E" in render(reason_of(refused.value), "ru")
