@@ -28,7 +28,7 @@ from pymodbus.pdu import ModbusPDU
 
 from drivers.errors import DriverError
 from drivers.modbus_serial import LineSettings, SerialLine
-from drivers.texts import Said, render, said, verbatim
+from drivers.texts import Said, render, said, said_significant, verbatim
 
 _FC_READ_COILS, _FC_READ_HOLDING, _FC_READ_INPUT = 1, 3, 4
 _FC_WRITE_COIL, _FC_WRITE_REGISTER, _FC_WRITE_REGISTERS = 5, 6, 16
@@ -295,7 +295,7 @@ class ModbusLink:
                 return _Failure(said("driver.garbled", detail=verbatim(exc.string, "en")))
             if self._line is not None:
                 return _Failure(self._line.silence_reason(self.unit, function_code, self.timeout_s), silent=True)
-            return _Failure(said("driver.no_reply", seconds=f"{self.timeout_s:g}"), silent=True)
+            return _Failure(said("driver.no_reply", seconds=said_significant(self.timeout_s)), silent=True)
         except ConnectionException as exc:
             return _Failure(said("driver.connection_lost", detail=verbatim(exc.string, "en")))
         except ModbusException as exc:

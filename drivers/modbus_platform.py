@@ -42,7 +42,7 @@ from typing import Self
 from drivers.errors import DriverError
 from drivers.modbus_link import ModbusLink, float_to_registers, identify, registers_to_float
 from drivers.protocols import ComparatorEvent, Direction, SamplingLegs, SeriesProgress
-from drivers.texts import said
+from drivers.texts import said, said_significant
 
 RUN, DIRECTION, SPEED, EVENT_ACK, SAMPLE_STEP, TARGET = 0, 1, 2, 4, 5, 7
 ANGLE, TRAVEL, STATUS, EVENT_COUNT, EVENTS = 0, 2, 4, 5, 6
@@ -200,7 +200,7 @@ class ModbusPlatform:
                     name="SPEED",
                     first=SPEED,
                     last=SPEED + 1,
-                    value=said("modbus.speed", speed=f"{speed_dps:g}"),
+                    value=said("modbus.speed", speed=said_significant(speed_dps)),
                 ),
             )
             self._link.write_registers(

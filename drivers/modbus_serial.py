@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from pymodbus.client import ModbusSerialClient
 from pymodbus.framer import FramerRTU, FramerType
 
-from drivers.texts import Said, render, said
+from drivers.texts import Said, render, said, said_significant
 
 PARITIES = {"N": "no parity", "E": "even parity", "O": "odd parity"}
 DATA_BITS = 8
@@ -151,7 +151,9 @@ class SerialLine:
         """Why no usable reply came, from the bytes that did arrive during the exchange."""
         frames = [frame for frame in self._arrived if frame]
         if not frames:
-            return said("driver.silent_unit", seconds=f"{timeout_s:g}", unit=unit, settings=self.settings.said)
+            return said(
+                "driver.silent_unit", seconds=said_significant(timeout_s), unit=unit, settings=self.settings.said
+            )
         frame = max(frames, key=len)
         shown = frame[:24].hex(" ") + (" …" if len(frame) > 24 else "")
         if len(frame) < 4 or FramerRTU.compute_CRC(frame[:-2]) != int.from_bytes(frame[-2:], "big"):

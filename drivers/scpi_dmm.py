@@ -67,7 +67,7 @@ from drivers.scpi_transport import (
     VisaTransport,
     WriteTimeout,
 )
-from drivers.texts import Said, said
+from drivers.texts import Said, said, said_significant, verbatim
 
 T = TypeVar("T")
 
@@ -140,7 +140,7 @@ class ScpiDmm:
         self._configured = False
         self._restore_pending = False
         self._port: Transport | None = None
-        self._closed_why = ""
+        self._closed_why: Said = said("driver.never_opened")
         self._open()
         if configure:
             try:
@@ -190,7 +190,7 @@ class ScpiDmm:
         try:
             reply = self._query("FETC?", wait_s=wait_s, max_bytes=count * _READING_BYTES + _MAX_LINE_BYTES)
         except _LinkLost as lost:
-            raise self._error(f"connection lost ({lost.cause}): the readings in its memory are lost", "FETC?") from None
+            raise self._error(said("driver.readings_lost", cause=_cause(lost.cause)), "FETC?") from None
         readings = self._parse_readings(reply, count, "FETC?")
         self._restore_pending = False  # the trigger count is complete: the meter is idle again
         return readings
@@ -198,7 +198,7 @@ class ScpiDmm:
     def close(self) -> None:
         """Release the port; reading afterwards raises DriverError."""
         self._close_port()
-        self._closed_why = "closed by the program"
+        self._closed_why = said("driver.closed_by_program")
 
     def __enter__(self) -> ScpiDmm:
         return self
@@ -301,7 +301,7 @@ class ScpiDmm:
                 raise self._error(said("driver.garbled_number", reply=_clip(reply), field=repr(field.strip())), command)
         volts = [float(field) for field in fields]
         if any(abs(value) >= OVERLOAD_V for value in volts):
-            raise self._error(said("driver.overload", range_v=f"{self.range_v:g}"), command)
+            raise self._error(said("driver.overload", range_v=said_significant(self.range_v)), command)
         return volts
 
     def _command(self, *commands: str, wait_s: float = 0.0) -> None:
@@ -325,7 +325,7 @@ class ScpiDmm:
                 break
             errors.append(f'{int(match[1]):+d} "{match[2]}"')
         else:
-            raise self._error(f"the error queue does not empty: {'; '.join(errors[:3])} …", command)
+            raise self._error(said("driver.queue_not_empty", errors="; ".join(errors[:3])), command)
         if errors:
             raise self._error(said("driver.instrument_error", errors="; ".join(errors)), command)
 
@@ -343,7 +343,7 @@ class ScpiDmm:
             port.write("".join(f"{command}\n" for command in commands).encode("ascii"))
         except WriteTimeout:
             self._stale = True
-            raise self._error(said("driver.write_timeout", seconds=f"{self.timeout_s:g}"), sent) from None
+            raise self._error(said("driver.write_timeout", seconds=said_significant(self.timeout_s)), sent) from None
         except LinkLost as error:
             raise _LinkLost(sent, error) from error
 
@@ -360,8 +360,11 @@ class ScpiDmm:
             while port.read_some():
                 if time.monotonic() > deadline:
                     raise self._error(
-                        f"the instrument is still sending after {limit_s:g} s of discarding the rest of a "
-                        f"failed reply (resynchronising waits for {self.quiet_s:g} s of silence)",
+                        said(
+                            "driver.still_sending",
+                            seconds=said_significant(limit_s),
+                            quiet=said_significant(self.quiet_s),
+                        ),
                         sent,
                     )
         finally:
@@ -407,9 +410,9 @@ class ScpiDmm:
             if not chunk:
                 if rx:
                     raise self._error(
-                        said("driver.incomplete", reply=repr(bytes(rx)), seconds=f"{silence_s:g}"), command
+                        said("driver.incomplete", reply=repr(bytes(rx)), seconds=said_significant(silence_s)), command
                     )
-                raise self._error(said("driver.no_reply", seconds=f"{silence_s:g}"), command)
+                raise self._error(said("driver.no_reply", seconds=said_significant(silence_s)), command)
             rx += chunk
         return end
 
@@ -422,18 +425,16 @@ class ScpiDmm:
         try:
             return operation()
         except _LinkLost as again:
-            raise self._error(
-                f"connection lost ({again.cause}), again after one reconnect", again.sent
-            ) from again.cause
+            raise self._error(said("driver.lost_again", cause=_cause(again.cause)), again.sent) from again.cause
 
     def _reopen(self, lost: _LinkLost) -> None:
         self._close_port()
         try:
             self._open()
         except DriverError as error:
-            self._closed_why = f"reopening failed after the connection was lost: {error.reason}"
+            self._closed_why = said("driver.reopen_failed_after_loss", reason=error.reason_said)
             raise self._error(
-                f"connection lost ({lost.cause}); reopening failed: {error.reason}", lost.sent
+                said("driver.reopen_failed", cause=_cause(lost.cause), reason=error.reason_said), lost.sent
             ) from lost.cause
         self._restore_pending = self._configured
 
@@ -441,7 +442,7 @@ class ScpiDmm:
         try:
             self._port = self._open_transport()
         except OpenFailed as error:
-            raise self._error(str(error)) from error
+            raise self._error(error.said) from error
         self._rx.clear()
         self._stale = False
 
@@ -452,11 +453,16 @@ class ScpiDmm:
 
     def _live_port(self) -> Transport:
         if self._port is None:
-            raise self._error(f"the port is closed ({self._closed_why})")
+            raise self._error(said("driver.port_closed", why=self._closed_why))
         return self._port
 
     def _error(self, message: str | Said, sent: str | None = None) -> DriverError:
         return DriverError(self.name, self.where, message, sent=sent)
+
+
+def _cause(error: BaseException) -> Said:
+    """Why the link failed, in the transport's own words (the operating system's, in English)."""
+    return verbatim(str(error), "en")
 
 
 def _clip(text: str, limit: int = 60) -> str:

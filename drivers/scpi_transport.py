@@ -23,6 +23,8 @@ from typing import Any, Protocol
 
 import serial
 
+from drivers.texts import render, said, verbatim
+
 SERIAL_BYTESIZE = {"N": 8, "E": 7, "O": 7}
 """The 34401A's RS-232 frames: no parity with 8 data bits, even or odd parity with 7."""
 LAN_PORT = 5025
@@ -39,7 +41,11 @@ class WriteTimeout(Exception):
 
 
 class OpenFailed(Exception):
-    """The transport could not be opened; the message says why."""
+    """The transport could not be opened; ``said``, why, as the catalogue says it (the message, in English)."""
+
+    def __init__(self, key: str, cause: BaseException | str) -> None:
+        self.said = said(key, error=verbatim(str(cause), "en"))
+        super().__init__(render(self.said, "en"))
 
 
 class Transport(Protocol):
@@ -74,7 +80,7 @@ class SerialTransport:
                 write_timeout=timeout_s,
             )
         except (serial.SerialException, OSError, ValueError) as error:
-            raise OpenFailed(f"cannot open the port: {error}") from error
+            raise OpenFailed("driver.cannot_open_port", error) from error
 
     def write(self, data: bytes) -> None:
         try:
@@ -112,7 +118,7 @@ class SocketTransport:
         try:
             self._socket = socket.create_connection((host, port), timeout=timeout_s)
         except OSError as error:
-            raise OpenFailed(f"cannot connect: {error.strerror or error}") from error
+            raise OpenFailed("driver.cannot_connect_because", error.strerror or error) from error
         self._socket.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
 
     def write(self, data: bytes) -> None:
@@ -168,7 +174,7 @@ class VisaTransport:
                 resource, read_termination="\n", write_termination="", timeout=_visa_ms(timeout_s)
             )
         except (pyvisa.Error, OSError, ValueError) as error:
-            raise OpenFailed(f"cannot open the VISA resource: {error}") from error
+            raise OpenFailed("driver.cannot_open_visa", error) from error
         if self.rs232:
             try:
                 self._resource.baud_rate = baudrate
@@ -179,7 +185,7 @@ class VisaTransport:
                 self._resource.stop_bits = constants.StopBits.two if stopbits == 2 else constants.StopBits.one
             except (pyvisa.Error, OSError, ValueError) as error:
                 self.close()
-                raise OpenFailed(f"cannot set the serial port of the VISA resource: {error}") from error
+                raise OpenFailed("driver.cannot_set_visa_serial", error) from error
 
     def write(self, data: bytes) -> None:
         try:

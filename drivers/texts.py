@@ -925,6 +925,45 @@ TEXTS: dict[str, dict[str, str]] = {
     },
     "driver.exception_reply": {"ru": "ответ-исключение {code} ({name})", "en": "exception reply {code} ({name})"},
     "driver.connection_lost": {"ru": "соединение потеряно ({detail})", "en": "connection lost ({detail})"},
+    "driver.cannot_open_port": {"ru": "порт не открывается: {error}", "en": "cannot open the port: {error}"},
+    "driver.cannot_connect_because": {"ru": "нет соединения: {error}", "en": "cannot connect: {error}"},
+    "driver.cannot_open_visa": {
+        "ru": "ресурс VISA не открывается: {error}",
+        "en": "cannot open the VISA resource: {error}",
+    },
+    "driver.cannot_set_visa_serial": {
+        "ru": "не удалось настроить последовательный порт ресурса VISA: {error}",
+        "en": "cannot set the serial port of the VISA resource: {error}",
+    },
+    "driver.readings_lost": {
+        "ru": "соединение потеряно ({cause}): отсчёты в памяти прибора потеряны",
+        "en": "connection lost ({cause}): the readings in its memory are lost",
+    },
+    "driver.lost_again": {
+        "ru": "соединение потеряно ({cause}), и снова после повторного подключения",
+        "en": "connection lost ({cause}), again after one reconnect",
+    },
+    "driver.reopen_failed": {
+        "ru": "соединение потеряно ({cause}); открыть порт снова не удалось: {reason}",
+        "en": "connection lost ({cause}); reopening failed: {reason}",
+    },
+    "driver.reopen_failed_after_loss": {
+        "ru": "после потери соединения открыть порт снова не удалось: {reason}",
+        "en": "reopening failed after the connection was lost: {reason}",
+    },
+    "driver.port_closed": {"ru": "порт закрыт ({why})", "en": "the port is closed ({why})"},
+    "driver.closed_by_program": {"ru": "закрыт программой", "en": "closed by the program"},
+    "driver.never_opened": {"ru": "ещё не открыт", "en": "not opened yet"},
+    "driver.queue_not_empty": {
+        "ru": "очередь ошибок прибора не опустошается: {errors} …",
+        "en": "the error queue does not empty: {errors} …",
+    },
+    "driver.still_sending": {
+        "ru": "прибор всё ещё передаёт после {seconds} с отбрасывания остатка ответа с ошибкой "
+        "(ресинхронизация ждёт {quiet} с тишины на линии)",
+        "en": "the instrument is still sending after {seconds} s of discarding the rest of a failed reply "
+        "(resynchronising waits for {quiet} s of silence)",
+    },
     "driver.communication_failed": {"ru": "обмен не удался ({detail})", "en": "communication failed ({detail})"},
     "driver.no_serial_port": {
         "ru": "последовательный порт не открывается: нет такого устройства",

@@ -6,6 +6,7 @@ the wire, the errors and the recovery) is what happens with the instrument on a 
 
 from __future__ import annotations
 
+import re
 import time
 from collections import deque
 from collections.abc import Callable, Iterator
@@ -16,6 +17,7 @@ from drivers.errors import DriverError
 from drivers.protocols import Voltmeter
 from drivers.scpi_dmm import ScpiDmm
 from drivers.sim.scpi_server import DEFAULT_IDN, PtyScpiServer, TcpScpiServer
+from drivers.texts import render
 
 TIMEOUT_S = 1.0
 """Long enough for a loaded machine, where a simulated instrument may be a few hundred milliseconds
@@ -34,6 +36,11 @@ class Ramp:
     def __call__(self) -> float:
         self.volts += 0.001
         return self.volts
+
+
+def said_ru(error: DriverError) -> str:
+    """The error as a Russian protocol prints it (an operating system's words marked untranslated)."""
+    return render(error.said, "ru", marked=True)
 
 
 @pytest.fixture(params=["pty", "tcp"])
@@ -201,6 +208,8 @@ def test_an_instrument_that_never_falls_silent_is_an_error_not_a_hang() -> None:
         with pytest.raises(DriverError, match=r"still sending after 3 s of discarding") as caught:
             dmm.read_volts()
         assert_names_the_instrument(caught.value, paced, "SAMP:COUN 1; SYST:ERR?")
+        assert "прибор всё ещё передаёт после 3 с отбрасывания" in render(caught.value.said, "ru")
+        assert "ресинхронизация ждёт 0,3 с тишины" in render(caught.value.said, "ru")
 
 
 def test_the_timeout_allows_for_the_integration_time(pty_server: PtyScpiServer) -> None:
@@ -285,6 +294,7 @@ def test_a_second_loss_after_the_reconnect_is_a_driver_error(tcp_server: TcpScpi
         with pytest.raises(DriverError, match="connection lost .*again after one reconnect") as caught:
             dmm.read_volts()
         assert caught.value.port == tcp_server.url
+        assert re.search(r": соединение потеряно \(.+\), и снова после повторного подключения", said_ru(caught.value))
         assert caught.value.sent in ("*CLS; *RST; SYST:ERR?", "SYST:ERR?")
 
 
@@ -295,10 +305,14 @@ def test_an_unplugged_pty_is_a_driver_error_naming_the_port() -> None:
         server.close_on_next_line()
         with pytest.raises(DriverError, match="connection lost .*reopening failed: cannot open") as caught:
             dmm.read_volts()
+        assert "; открыть порт снова не удалось: порт не открывается: «" in said_ru(caught.value)
         assert (caught.value.instrument, caught.value.port) == ("voltmeter_y", server.port)
         assert caught.value.sent in ("SAMP:COUN 1; SYST:ERR?", "SYST:ERR?")
-        with pytest.raises(DriverError, match=r"the port is closed \(reopening failed"):
+        with pytest.raises(DriverError, match=r"the port is closed \(reopening failed") as closed:
             dmm.read_volts()
+        assert "порт закрыт (после потери соединения открыть порт снова не удалось: порт не открывается" in said_ru(
+            closed.value
+        )
     finally:
         server.stop()
 
@@ -335,8 +349,9 @@ def test_closed_driver_and_bad_sample_counts(pty_server: PtyScpiServer) -> None:
             dmm.read_volts(samples)  # type: ignore[arg-type]
     dmm.close()
     dmm.close()
-    with pytest.raises(DriverError, match=r"the port is closed \(closed by the program\)"):
+    with pytest.raises(DriverError, match=r"the port is closed \(closed by the program\)") as caught:
         dmm.read_volts()
+    assert said_ru(caught.value).endswith(": порт закрыт (закрыт программой)")
 
 
 def test_readings_at_115200_baud_never_beat_the_link() -> None:

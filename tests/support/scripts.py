@@ -22,7 +22,7 @@ LATIN_IN_RUSSIAN = {
     # the protocol numbers, Latin in both languages (NPO-2026-0001)
     "NPO",
     # an instrument's registers, checks and encodings, and a procedure's keys, that a driver's or the engine's error names
-    "XY", "CRC", "ASCII", "STATUS", "sampling", "clock",
+    "XY", "CRC", "ASCII", "STATUS", "sampling", "clock", "VISA",
 }  # fmt: skip
 DESIGNATIONS = {"ДУС", "ЦВX", "ЦВY", "1Г17", "НПО", "ПТНА", "УПДУС", "ПТНД"} | {
     f"{name}_{axis}" for name in ("ПТНА", "УПДУС", "ПТНД") for axis in "XY"
