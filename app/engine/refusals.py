@@ -11,7 +11,7 @@ from app.maths.attitude import AttitudeError, ReadingError
 from app.maths.earth import EARTH_RATE_DPH
 from app.maths.eps_n import EpsNError
 from drivers.errors import said_of
-from drivers.texts import Said, said, said_decimal, said_significant
+from drivers.texts import Said, said, said_decimal, said_significant, said_term
 
 Figures = Mapping[str, Any]
 
@@ -81,7 +81,7 @@ SAID: dict[tuple[type[ValueError], str], Callable[[Figures], Said]] = {
     (EpsNError, "bad_direction"): lambda v: said("eps_n.bad_direction", index=v["index"], word=v["word"]),
     (EpsNError, "bad_slope"): lambda v: said("eps_n.bad_slope", index=v["index"], word=v["word"]),
     (EpsNError, "angle_not_finite"): lambda v: said("eps_n.angle_not_finite", index=v["index"]),
-    (EpsNError, "no_pair"): lambda v: said("eps_n.no_pair", direction=v["direction"]),
+    (EpsNError, "no_pair"): lambda v: said("eps_n.no_pair", direction=said_term("direction", v["direction"])),
 }
 """(exception, code) → what it says, its figures to the decimals its message gives them."""
 

@@ -159,5 +159,8 @@ def test_a_series_without_a_pair_is_said_by_key() -> None:
 
     with pytest.raises(eps_n.EpsNError) as refused:
         eps_n.eps_n_from_events([eps_n.Event("fwd", "up", 10.0), eps_n.Event("rev", "up", 20.0)])
-    assert render(reason_of(refused.value), "en") == str(refused.value)
-    assert render(reason_of(refused.value), "ru").startswith("в направлении «fwd» нет полной пары")
+    assert str(refused.value) == "direction fwd has no complete up/down pair of comparator events"
+    assert (
+        render(reason_of(refused.value), "en") == "direction forward has no complete up/down pair of comparator events"
+    )
+    assert render(reason_of(refused.value), "ru").startswith("в направлении «вперёд» нет полной пары")
