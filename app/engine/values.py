@@ -14,6 +14,8 @@ from app.storage.store import Measurement
 from drivers.texts import Said, render, said
 
 _ITERATION = re.compile(r"\[\d+\]")
+_PLAIN = (str, int, float, bool)
+"""Values that resolve to themselves (exactly these types: a subclass may be a `Ref` or a mapping)."""
 
 
 class MissingValue(NpoError):
@@ -81,6 +83,8 @@ class Values:
         return found
 
     def resolve(self, occurrence: Occurrence, value: Any) -> Any:
+        if value is None or type(value) in _PLAIN:  # most of a step's fields: no abstract Mapping check for them
+            return value
         if isinstance(value, Ref):
             found = self.lookup(occurrence, value.name)
             key = value.field or ""

@@ -19,6 +19,7 @@ limit names its ``source:``: the device's specification, a laboratory instructio
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -47,8 +48,10 @@ class Rule:
     """step, procedure, station or default."""
 
 
+@functools.lru_cache(maxsize=64)
 def chosen(step_rule: str | None, procedure_rule: str | None, station_rule: str | None) -> Rule:
-    """The rule of a check: the most particular choice wins."""
+    """The rule of a check: the most particular choice wins (the same few combinations for every check
+    of a run: resolved once each)."""
     for name, origin in ((step_rule, "step"), (procedure_rule, "procedure"), (station_rule, "station")):
         if name is not None:
             return Rule(name, origin)

@@ -10,8 +10,7 @@ import os
 import re
 import sqlite3
 import stat
-from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Sequence
 from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeAlias
@@ -240,29 +239,43 @@ def begin(conn: Connection) -> None:
         conn.begin()
 
 
-@contextmanager
-def transaction(conn: Connection, path: str | Path) -> Iterator[Connection]:
+class transaction:  # named as the function it replaced: ``with transaction(conn, path) as conn``
     """BEGIN IMMEDIATE … COMMIT, rolled back on any error so nothing half-written is left; a database
     that refuses the write (full, read-only, locked too long, a server gone) is a StorageError naming
-    ``path``."""
-    try:
-        begin(conn)
-    except DatabaseError as error:
-        rollback(conn)
-        raise StorageError(
-            f"{shown(path)}: cannot write the results database ({error}); what was committed before is intact"
-        ) from None
-    try:
-        yield conn
-        conn.execute("COMMIT")
-    except DatabaseError as error:
-        rollback(conn)
-        raise StorageError(
-            f"{shown(path)}: the results database refused the write ({error}); what was committed before is intact"
-        ) from None
-    except BaseException:
-        rollback(conn)
-        raise
+    ``path``.
+
+    A class, not a generator: every step the engine records passes through it, and a generator's
+    context manager cost a measurable share of a step."""
+
+    __slots__ = ("conn", "path")
+
+    def __init__(self, conn: Connection, path: str | Path) -> None:
+        self.conn = conn
+        self.path = path
+
+    def __enter__(self) -> Connection:
+        try:
+            begin(self.conn)
+        except DatabaseError as error:
+            rollback(self.conn)
+            raise StorageError(
+                f"{shown(self.path)}: cannot write the results database ({error}); what was committed before is intact"
+            ) from None
+        return self.conn
+
+    def __exit__(self, kind: type[BaseException] | None, error: BaseException | None, trace: object) -> None:
+        if kind is None:
+            try:
+                self.conn.execute("COMMIT")
+                return
+            except DatabaseError as refused:
+                error = refused
+        rollback(self.conn)
+        if isinstance(error, DatabaseError):
+            raise StorageError(
+                f"{shown(self.path)}: the results database refused the write ({error}); what was committed before "
+                "is intact"
+            ) from None
 
 
 def rollback(conn: Connection) -> None:

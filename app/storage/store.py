@@ -8,8 +8,8 @@ import os
 import socket
 import threading
 import uuid
-from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
-from contextlib import contextmanager
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from itertools import count, repeat
@@ -280,23 +280,27 @@ def insert_steps(conn: Connection, entries: Sequence[StepEntry], clock: Callable
                     json.dumps(state.data, ensure_ascii=False, sort_keys=True),
                 )
             )
-    insert_rows(
-        conn,
-        "measurements",
-        ("step_id", "name", "value", "text", "unit", "low", "high", "verdict", "expanded_uncertainty")
-        + ("coverage_factor", "decision_rule", "rule_origin", "limit_source"),
-        measurements,
-    )
-    insert_rows(conn, "readings", ("step_id", "channel", "seq", "value"), readings)
-    insert_rows(conn, "series_events", ("step_id", "seq", "direction", "slope", "angle_deg"), events)
-    insert_rows(
-        conn,
-        "calibrations",
-        ("run_id", "step_id", "device_id", "sensor", "quantity", "phase", "value", "unit", "uncertainty", "created"),
-        calibrations,
-    )
-    insert_rows(conn, "run_log", ("run_id", "step_id", "kind", "message", "at", "said"), log)
-    insert_rows(conn, "step_states", ("step_id", "key", "instrument", "lasting", "state_json"), states)
+    # a step records one or two of these tables: the empty ones are not called at all (each call a share of a step)
+    for table, columns, rows in (
+        (
+            "measurements",
+            ("step_id", "name", "value", "text", "unit", "low", "high", "verdict", "expanded_uncertainty")
+            + ("coverage_factor", "decision_rule", "rule_origin", "limit_source"),
+            measurements,
+        ),
+        ("readings", ("step_id", "channel", "seq", "value"), readings),
+        ("series_events", ("step_id", "seq", "direction", "slope", "angle_deg"), events),
+        (
+            "calibrations",
+            ("run_id", "step_id", "device_id", "sensor", "quantity", "phase", "value", "unit", "uncertainty")
+            + ("created",),
+            calibrations,
+        ),
+        ("run_log", ("run_id", "step_id", "kind", "message", "at", "said"), log),
+        ("step_states", ("step_id", "key", "instrument", "lasting", "state_json"), states),
+    ):
+        if rows:
+            insert_rows(conn, table, columns, rows)
     return step_ids
 
 
@@ -306,6 +310,25 @@ class StationBusy(NpoError):
     def __init__(self, station_id: str, run_id: int) -> None:
         super().__init__(f"station {station_id} is running run {run_id}: one run at a time on a station")
         self.run_id = run_id
+
+
+class _Write(transaction):
+    """`Store.write`'s transaction, which marks its thread the store's writer while it is open."""
+
+    __slots__ = ("store",)
+
+    def __init__(self, store: Store) -> None:
+        super().__init__(store.conn, store.path)
+        self.store = store
+
+    def __enter__(self) -> Connection:
+        conn = super().__enter__()
+        self.store._writer = threading.get_ident()
+        return conn
+
+    def __exit__(self, kind: type[BaseException] | None, error: BaseException | None, trace: object) -> None:
+        self.store._writer = None
+        super().__exit__(kind, error, trace)
 
 
 class Store:
@@ -335,18 +358,12 @@ class Store:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    @contextmanager
-    def write(self) -> Iterator[Connection]:
-        """One explicit transaction on this database (see `app.storage.connection.transaction`)."""
-        if self._writer == threading.get_ident():  # a write inside another: one transaction for both
-            yield self.conn
-            return
-        with transaction(self.conn, self.path) as conn:
-            self._writer = threading.get_ident()
-            try:
-                yield conn
-            finally:
-                self._writer = None
+    def write(self) -> AbstractContextManager[Connection]:
+        """One explicit transaction on this database (see `app.storage.connection.transaction`); a write
+        inside another (the journal's record inside the store's write) joins it."""
+        if self._writer == threading.get_ident():
+            return nullcontext(self.conn)
+        return _Write(self)
 
     def _ensure(self, conn: Connection, table: str, values: dict[str, Any]) -> int:
         where = " AND ".join(f"{k} IS NOT DISTINCT FROM ?" for k in values)
