@@ -1,6 +1,6 @@
 schema: npo-procedure/1
 id: campaign
-version: "1.0"
+version: "1.0.1"
 title:
   ru: "Испытания макета НПО: калибровка, серии εN, углы на стенде КПА-5"
   en: "Tests of the engineering model of the ground orientation device (НПО): calibration, εN series, angles on the KPA-5 stand"
@@ -21,12 +21,15 @@ parameters:
 steps:
   - id: stage1
     kind: procedure
+    title: {ru: "Этап 1. Калибровка акселерометров и ДУС", en: "Stage 1. Calibration of the accelerometers and the rate sensor (ДУС)"}
     file: stage1_calibration.yaml
   - id: stage2
     kind: procedure
+    title: {ru: "Этап 2. Серии вращений и угол εN", en: "Stage 2. Rotation series and the angle εN"}
     file: stage2_eps_n.yaml
     parameters: {turns: $turns, azimuths_deg: $azimuths_deg, repeats: 1}
   - id: stage3
     kind: procedure
+    title: {ru: "Этап 3. Углы Эйлера–Крылова на стенде КПА-5", en: "Stage 3. Euler–Krylov angles on the KPA-5 stand"}
     file: stage3_kpa5.yaml
     parameters: {turns: $turns}

@@ -1,6 +1,6 @@
 schema: npo-procedure/1
 id: stage2_eps_n
-version: "1.1"
+version: "1.1.1"
 title:
   ru: "Этап 2. Серии вращений и угол εN"
   en: "Stage 2. Rotation series and the angle εN"
@@ -53,16 +53,19 @@ steps:
     title: {ru: "Температура, давление и влажность воздуха", en: "Air temperature, pressure and humidity"}
   - id: mount
     kind: instruction
+    title: {ru: "Установка прибора осью OZ вертикально", en: "Mounting the device with OZ vertical"}
     text:
       ru: "Установите прибор на делительную головку осью OZ вертикально; зеркало платформы — в поле зрения гирокомпаса 1Г17."
       en: "Mount the device on the dividing head with OZ vertical; the platform mirror in view of the gyrocompass (1Г17)."
   - id: spindle_vertical
     kind: set
+    title: {ru: "Шпиндель делительной головки — вертикально", en: "Dividing head spindle vertical"}
     instrument: dividing_head
     action: spindle
     value: vertical
   - id: verticality
     kind: entry
+    title: {ru: "Отсчёт квадранта: вертикальность оси OZ", en: "Quadrant reading: the verticality of OZ"}
     instrument: quadrant
     action: angle
     args: {subject: OZ}
@@ -79,6 +82,7 @@ steps:
     on_fail: abort
   - id: sa1_omega
     kind: set
+    title: {ru: "SA1 в положение «ω»", en: "SA1 to «ω»"}
     instrument: sa1
     action: position
     value: omega
@@ -90,17 +94,20 @@ steps:
     steps:
       - id: head
         kind: set
+        title: {ru: "Делительная головка на заданный азимут", en: "Dividing head to the azimuth setting"}
         instrument: dividing_head
         action: angle
         value: $head_deg
         name: head
       - id: sighting_platform
         kind: set
+        title: {ru: "Остановка платформы для визирования", en: "Platform stopped for the sighting"}
         instrument: platform
         action: stop
         name: sighting_platform
       - id: reference
         kind: entry
+        title: {ru: "Азимут платформы по гирокомпасу", en: "The platform's azimuth by the gyrocompass"}
         instrument: gyrocompass
         action: azimuth
         args: {platform_deg: $sighting_platform}
@@ -117,12 +124,14 @@ steps:
         steps:
           - id: dus
             kind: set
+            title: {ru: "Вносимые запаздывание и шум ДУС", en: "The rate sensor (ДУС) delay and noise introduced"}
             instrument: dus_conditions
             action: apply
             args: {delay_s: $delay_s, noise_v: $noise_v}
             name: dus
           - id: series
             kind: series
+            title: {ru: "Серия вращений платформы, εN", en: "Platform rotation series, εN"}
             turns: $turns_each_way
             speed_dps: $speed_dps
             sample: voltmeter_y
@@ -130,11 +139,13 @@ steps:
             name: eps_n
           - id: azimuth
             kind: compute
+            title: {ru: "Азимут по углу εN", en: "The azimuth from εN"}
             function: level_azimuth
             inputs: {eps_n_deg: $eps_n}
             name: azimuth
           - id: error
             kind: compute
+            title: {ru: "Погрешность азимута относительно гирокомпаса", en: "The azimuth's error against the gyrocompass"}
             function: angle_error
             inputs: {computed_deg: $azimuth.psi_deg, reference_deg: $reference}
             name: error
@@ -155,6 +166,7 @@ steps:
             unit: deg
   - id: dus_reset
     kind: set
+    title: {ru: "Снятие вносимых запаздывания и шума ДУС", en: "The rate sensor (ДУС) delay and noise removed"}
     instrument: dus_conditions
     action: apply
     args: {delay_s: 0, noise_v: 0}
@@ -163,6 +175,7 @@ steps:
       en: "Remove the delay and noise introduced into the rate sensor (ДУС) signal."
   - id: sa1_safe
     kind: set
+    title: {ru: "SA1 в положение «a» по окончании", en: "SA1 back to «a» at the end"}
     instrument: sa1
     action: position
     value: a

@@ -1,6 +1,6 @@
 schema: npo-procedure/1
 id: stage3_kpa5
-version: "1.1"
+version: "1.1.1"
 title:
   ru: "Этап 3. Углы Эйлера–Крылова на стенде КПА-5"
   en: "Stage 3. Euler–Krylov angles on the KPA-5 stand"
@@ -75,6 +75,7 @@ steps:
     title: {ru: "Температура, давление и влажность воздуха", en: "Air temperature, pressure and humidity"}
   - id: mount
     kind: instruction
+    title: {ru: "Установка прибора на стенд КПА-5", en: "Mounting the device on the KPA-5 stand"}
     text:
       ru: "Закрепите прибор на стенде КПА-5; выставьте стенд в горизонт по квадранту и на север по гирокомпасу."
       en: "Fix the device on the KPA-5 stand; align the stand to the level with the quadrant and to North with the gyrocompass."
@@ -89,27 +90,32 @@ steps:
     steps:
       - id: stand
         kind: set
+        title: {ru: "Установка стенда в положение Ψ, Θ, Φ", en: "The stand to the position Ψ, Θ, Φ"}
         instrument: stand
         action: position
         args: {psi_deg: $psi_deg, theta_deg: $theta_deg, phi_deg: $phi_deg}
         name: set
       - id: sa1_a
         kind: set
+        title: {ru: "SA1 в положение «a»", en: "SA1 to «a»"}
         instrument: sa1
         action: position
         value: a
       - id: u_x
         kind: measure
+        title: {ru: "Отсчёт ЦВX", en: "Voltmeter X (ЦВX) reading"}
         instrument: voltmeter_x
         samples: $samples
         name: u_x
       - id: u_y
         kind: measure
+        title: {ru: "Отсчёт ЦВY", en: "Voltmeter Y (ЦВY) reading"}
         instrument: voltmeter_y
         samples: $samples
         name: u_y
       - id: tilt
         kind: compute
+        title: {ru: "Углы Θ и Φ по акселерометрам", en: "Θ and Φ from the accelerometers"}
         function: tilt
         inputs: {u_x_v: $u_x, u_y_v: $u_y, g_ms2: $site.g_ms2,
                  scale_x_v_per_ms2: $calibration.accel_x_scale_v_per_ms2, zero_x_v: $calibration.accel_x_zero_v,
@@ -117,11 +123,13 @@ steps:
         name: tilt
       - id: sa1_omega
         kind: set
+        title: {ru: "SA1 в положение «ω»", en: "SA1 to «ω»"}
         instrument: sa1
         action: position
         value: omega
       - id: series
         kind: series
+        title: {ru: "Серия вращений платформы, εN", en: "Platform rotation series, εN"}
         turns: $turns
         speed_dps: $speed_dps
         sample: voltmeter_y
@@ -129,6 +137,7 @@ steps:
         name: eps_n
       - id: azimuth
         kind: compute
+        title: {ru: "Угол Ψ по Θ, Φ и εN", en: "Ψ from Θ, Φ and εN"}
         function: azimuth
         inputs: {theta_deg: $tilt.theta_deg, phi_deg: $tilt.phi_deg, eps_n_deg: $eps_n, lat_deg: $site.latitude_deg,
                  dus_amplitude_v: $eps_n.amplitude_v, dus_scale_dph_per_v: $calibration.dus_y_scale_dph_per_v,
@@ -137,6 +146,7 @@ steps:
         name: azimuth
       - id: errors
         kind: compute
+        title: {ru: "Погрешности Ψ, Θ, Φ относительно стенда", en: "The errors of Ψ, Θ, Φ against the stand"}
         function: attitude_errors
         inputs: {psi_deg: $azimuth.psi_deg, theta_deg: $tilt.theta_deg, phi_deg: $tilt.phi_deg,
                  psi_set_deg: $set.psi_deg, theta_set_deg: $set.theta_deg, phi_set_deg: $set.phi_deg}
