@@ -10,16 +10,23 @@ only as the Russian designation in parentheses after the English name: a rate se
 
 from __future__ import annotations
 
+import io
 import string
 from collections.abc import Iterator
+from pathlib import Path
 
 import pytest
 from support.scripts import foreign
 
+from app.cli.progress import TerminalProgress
 from app.procedures.loader import load
-from app.procedures.model import Procedure, Text
-from app.procedures.shipped import PROCEDURES_DIR
+from app.procedures.model import Procedure, Step, Text, Where
+from app.procedures.naming import path_name, step_name
+from app.procedures.shipped import PROCEDURES_DIR, procedure_path
 from app.reports import labels
+from app.session import Bench, Session
+from app.station import load_station
+from app.storage.store import Store
 from app.study import labels as study_labels
 from app.web import i18n
 from drivers import texts
@@ -32,6 +39,7 @@ from drivers.manual import (
     ManualTrims,
 )
 from drivers.operator import Question, ScriptedOperator, TerminalOperator
+from drivers.sim.bench import SimulatedBench
 from drivers.vocabulary import INSTRUMENTS, POINTINGS, QUADRANT_PLANES, QUANTITIES, RESISTORS, SENSORS, SPINDLES
 
 
@@ -161,3 +169,69 @@ def test_every_loop_variable_of_the_shipped_procedures_has_its_words() -> None:
     for lang in texts.LANGS:
         assert variables <= set(texts.TERMS["variable"][lang]), variables - set(texts.TERMS["variable"][lang])
         assert texts.binding("speed_dps", 3.0, lang) == {"ru": "скорость = 3,00 °/с", "en": "speed = 3.00 °/s"}[lang]
+
+
+def test_every_step_and_loop_of_the_shipped_procedures_has_its_title_in_both_languages() -> None:
+    untitled = [f"{p.id}.{step.id}" for p in shipped() for step in p.walk() if step.title is None]
+    assert not untitled, f"steps without a title: {untitled}"
+    for procedure in shipped():
+        for step in procedure.walk():
+            for lang in texts.LANGS:
+                shown = step.title.get(lang)
+                assert shown and shown != step.id, (procedure.id, step.id, lang)
+                assert not foreign(shown, lang), (procedure.id, step.id, lang, foreign(shown, lang))
+            assert step.title.ru != step.title.en, (procedure.id, step.id)
+
+
+def test_a_step_without_a_title_is_named_by_its_kind_in_the_language_asked() -> None:
+    measure = Step("u_x", "measure", Where("custom.yaml", 3, 5), None, {})
+    assert step_name(measure, "ru") == "измерение (u_x)"
+    assert step_name(measure, "en") == "measurement (u_x)"
+    stage3 = load(procedure_path("stage3_kpa5"))
+    assert path_name(stage3, "positions[2].u_x", "ru") == "Отсчёт ЦВX"
+    assert path_name(stage3, "positions[2].gone", "ru") == "positions[2].gone"
+    assert path_name(None, "positions[2].u_x", "ru") == "positions[2].u_x"
+
+
+SMALL_RUNS = {
+    "stage1_calibration": {},
+    "stage2_eps_n": {
+        "speeds_dps": [6.0],
+        "delays_s": [0.0],
+        "noise_levels_v": [0.002],
+        "repeats": 1,
+        "azimuths_deg": [0],
+        "turns": 1,
+    },
+    "stage3_kpa5": {"psi_values": [0, 90], "theta_values": [15], "phi_values": [-15], "turns": 1},
+}
+
+
+def progress_lines(tmp_path: Path, lang: str) -> list[str]:
+    """What the terminal prints while each stage runs on the simulator in ``lang``: each step's line
+    (where the loops stand, the step's name) and each value checked."""
+    shown = io.StringIO()
+    with SimulatedBench(seed=4, trimmed=True) as simulator, Store(tmp_path / f"{lang}.sqlite") as store:
+        station = load_station(simulator.write_station(tmp_path / "station.yaml"))
+        bench = Bench(station, simulator.simulated_operator(lang=lang), lang)
+        session = Session(store, bench, listener=TerminalProgress(shown, lang=lang), calibration_override="a test")
+        try:
+            for procedure_id, parameters in SMALL_RUNS.items():
+                procedure = load(procedure_path(procedure_id))
+                run_id = session.start(procedure, "SN-4", "Simulated", parameters)
+                assert session.run(procedure, run_id).status == "passed", procedure_id
+        finally:
+            bench.close()
+    return shown.getvalue().splitlines()
+
+
+@pytest.mark.parametrize("lang", texts.LANGS)
+def test_the_terminal_names_every_step_of_each_stage_in_the_run_language(tmp_path: Path, lang: str) -> None:
+    lines = progress_lines(tmp_path, lang)
+    steps = [line for line in lines if line.startswith("[")]
+    assert len(steps) > 100, lines
+    wrong = {line: words for line in lines if (words := foreign(line, lang))}
+    assert not wrong, f"{len(wrong)} {lang} progress lines with words of the other script: {wrong}"
+    loop = {"ru": "Положения стенда 2/2 · ", "en": "Stand positions 2/2 · "}[lang]
+    assert any(loop in line for line in steps), steps
+    assert not any("positions[" in line or "(mount)" in line for line in steps), steps

@@ -25,9 +25,9 @@ class TerminalProgress:
         if self.quiet:  # the command prints its summary
             return
         if isinstance(event, StepStarted):
-            loops = " ".join(f"{loop_id} {index}/{count}" for loop_id, index, count in event.loops)
-            title = f"{event.title} ({event.path})" if event.title != event.path else event.path
-            self._print(f"[{event.index}/{event.total}] {loops + ' · ' if loops else ''}{title}")
+            # the step's name where the loops stand; its path is the record's, kept in the run's log
+            loops = "".join(f"{name} {index}/{count} · " for name, index, count in event.loops)
+            self._print(f"[{event.index}/{event.total}] {loops}{event.title}")
         elif isinstance(event, SeriesProgressed) and self.line.tty:
             p = event.progress
             seconds = f"{p.remaining_s:.0f} {term('unit', 's', self.lang)}" if p.remaining_s is not None else None
@@ -62,9 +62,9 @@ class TerminalProgress:
         for m in shown:
             bounds = limits(m.low, m.high, m.unit, self.lang)
             verdict = f" {term('verdict', m.verdict, self.lang)}" if m.verdict else ""
-            self._print(
-                f"    {m.name} = {quantity(m.value, m.unit, self.lang)}{f' [{bounds}]' if bounds else ''}{verdict}"
-            )
+            # the step's line above names a single value; the record's names tell several apart
+            named = f"{m.name} = " if len(shown) > 1 else ""
+            self._print(f"    {named}{quantity(m.value, m.unit, self.lang)}{f' [{bounds}]' if bounds else ''}{verdict}")
         if event.state != "passed" or detail:
             self._print(f"    → {term('status', event.state, self.lang)}{': ' + detail if detail else ''}")
 

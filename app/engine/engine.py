@@ -26,6 +26,7 @@ from app.engine.plan import Occurrence, expand
 from app.engine.values import MissingValue, Values, from_measurements, to_measurements
 from app.errors import NpoError
 from app.procedures.model import Procedure
+from app.procedures.naming import named, step_name
 from app.steps.kind import Context, Outcome, ended_on
 from app.steps.registry import KINDS
 from app.storage.store import StepRecord, Store, count_states, now_iso
@@ -225,8 +226,11 @@ class Engine:
                     len(self.plan),
                     occurrence.path,
                     step.kind,
-                    step.title.get(self.lang) if step.title else step.id,
-                    tuple((loop.loop_id, loop.index, loop.count) for loop in occurrence.loops),
+                    step_name(step, self.lang),
+                    tuple(
+                        (named(loop.title, "loop", loop.loop_id, self.lang), loop.index, loop.count)
+                        for loop in occurrence.loops
+                    ),
                 )
             )
             started, clock = now_iso(), time.monotonic()
@@ -364,9 +368,8 @@ class Engine:
         return text(key, self.lang, **values)
 
     def _title(self, occurrence: Occurrence) -> str:
-        """How the operator is told which step: its title, else its path."""
-        step = occurrence.step
-        return step.title.get(self.lang) if step.title else occurrence.path
+        """How the operator is told which step (`app.procedures.naming`)."""
+        return step_name(occurrence.step, self.lang)
 
     def _skip(self, index: int, occurrence: Occurrence, why: Said) -> None:
         reason = self._decide(occurrence, "skip_reason", self._text("engine.skip_reason", step=self._title(occurrence)))

@@ -27,8 +27,9 @@ class StepStarted:
     path: str
     kind: str
     title: str
+    """The step's name in the run's language (`app.procedures.naming`)."""
     loops: tuple[tuple[str, int, int], ...]
-    """(loop id, iteration, iterations) from the outermost loop in."""
+    """(loop's name, iteration, iterations) from the outermost loop in."""
 
 
 @dataclass(frozen=True)

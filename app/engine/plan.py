@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from app.errors import NpoError
-from app.procedures.model import Procedure, Ref, Step, Where
+from app.procedures.model import Procedure, Ref, Step, Text, Where
 
 GROUP = "group"
 """The kind of step that only marks its steps as a group (`app.steps.group`)."""
@@ -45,6 +45,8 @@ class LoopPosition:
     scope: str
     """The path prefix of this iteration: values produced inside are visible only under it."""
     bindings: Mapping[str, Any]
+    title: Text | None = None
+    """The loop's title, for naming where the run is."""
 
 
 @dataclass(frozen=True)
@@ -155,7 +157,7 @@ def expand(procedure: Procedure, parameters: Mapping[str, Any]) -> list[Occurren
             iterations = _iterations(step, parameters)
             for index, bindings in enumerate(iterations, start=1):
                 scope = f"{path}[{index}]"
-                position = LoopPosition(step.id, index, len(iterations), scope, bindings)
+                position = LoopPosition(step.id, index, len(iterations), scope, bindings, step.title)
                 visit(step.steps, scope + ".", loops + (position,), group if marked else scope, marked)
 
     visit(procedure.steps, "", (), "", False)

@@ -185,4 +185,4 @@ steps:
     assert reading, text
     after = text[reading.end() :]
     assert after.startswith(("\r\n", "\n")), f"the check ran into the live reading: {text[reading.start() :]!r}"
-    assert re.search(r"^\s+zero = -?\d+\.\d{5} V \[-1\.00000 … 1\.00000 V\] pass\r?$", after, re.MULTILINE), after
+    assert re.search(r"^\s+-?\d+\.\d{5} V \[-1\.00000 … 1\.00000 V\] pass\r?$", after, re.MULTILINE), after
