@@ -40,9 +40,7 @@ class Decision:
 
     def title(self, lang: str) -> str:
         if self.run.procedure is not None:
-            for step in self.run.procedure.walk():
-                if step.id == self.step and step.title is not None:
-                    return step.title.get(lang)
+            return self.run.step_name(self.step, lang)
         return self.name
 
 

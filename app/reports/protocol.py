@@ -97,6 +97,13 @@ class Protocol:
     decisions: Decisions
     ambient: list[Ambient]
 
+    def step_name(self, run_id: int, path: str | None, lang: str) -> str | None:
+        """The name of a stage run's step recorded at ``path``, for the deviations' tables."""
+        run = next((run for run in self.runs if run.run_id == run_id), None)
+        if path is None or run is None:
+            return path
+        return run.step_name(path, lang)
+
 
 def _instruments(runs: Sequence[StageRun]) -> list[Instrument]:
     merged: dict[tuple[Any, ...], dict[str, Any]] = {}

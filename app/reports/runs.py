@@ -17,6 +17,7 @@ from app.engine.plan import expand
 from app.errors import NpoError
 from app.procedures.loader import parse
 from app.procedures.model import Procedure
+from app.procedures.naming import path_name
 from app.procedures.nodes import ProcedureError
 from app.station import Station, parse_station
 from app.storage.store import Store
@@ -69,6 +70,10 @@ class StageRun:
         if self.procedure is not None:
             return self.procedure.title.get(lang)
         return str(self.info["procedure"])
+
+    def step_name(self, path: str, lang: str) -> str:
+        """The name of the step recorded at ``path`` (`app.procedures.naming`)."""
+        return path_name(self.procedure, path, lang)
 
 
 def stage_run_ids(store: Store, run_ids: Sequence[int]) -> list[int]:

@@ -49,6 +49,12 @@ def pdftotext(path) -> str:
     return re.sub(r"(\w)\u2010 (\w)", r"\1\2", " ".join(done.stdout.split()))
 
 
+def unhyphenated(path) -> str:
+    """pdftotext's words in reading order, a word hyphenated at a line's end joined again."""
+    done = subprocess.run(["pdftotext", str(path), "-"], capture_output=True, text=True, check=True)
+    return " ".join(done.stdout.replace("\u2010\n", "").split())
+
+
 def test_the_test_conditions_are_each_runs_room_in_either_language(rendered: Rendered) -> None:
     """The air the simulated operator entered at each stage's start, as the simulated room had it, in
     the conditions table of both PDFs: a row per stage run, in the language's decimals."""
@@ -194,7 +200,8 @@ def test_the_records_notes_and_warnings_in_the_protocols_language(rendered: Rend
     assert "no rate sensor (ДУС) amplitude" in en
     assert "quadrant: its calibration was due on 2020-10-31 and has passed" in en
     assert "“вольтметр Y перегружен, отсчёт не взят” (the operator's words)" in en
-    assert "«вольтметр Y перегружен, отсчёт не взят» (слова оператора)" in ru
+    # the reason's column is narrow beside the step's name: its words hyphenated over lines
+    assert "«вольтметр Y перегружен, отсчёт не взят» (слова оператора)" in unhyphenated(rendered.paths[("ru", "pdf")])
     db = copy_db(rendered.db, tmp_path / "before-keys.sqlite")
     with sqlite3.connect(db) as conn:
         conn.execute("UPDATE steps SET note_said = NULL")
@@ -206,3 +213,10 @@ def test_the_records_notes_and_warnings_in_the_protocols_language(rendered: Rend
     old = " ".join(next(p for p in paths if p.suffix == ".html").read_text(encoding="utf-8").split())
     assert "вольтметр, снимавший сигнал ДУС, отказал" in old and "срок поверки истёк 2020-10-31" in old
     assert "вольтметр Y перегружен, отсчёт не взят" in old and "(the operator's words)" not in old
+
+
+def test_the_deviations_name_each_step_in_the_protocols_language_beside_its_path(rendered: Rendered) -> None:
+    for lang, name in (("ru", "Отсчёт ЦВY"), ("en", "Voltmeter Y (ЦВY) reading")):
+        text = unhyphenated(rendered.paths[(lang, "pdf")])
+        deviations = text.split({"ru": "Отступления от методики", "en": "Deviations"}[lang], 1)[-1]
+        assert f"{name} positions[3].u_y" in deviations, (lang, deviations[:2000])
