@@ -18,11 +18,13 @@ from starlette.datastructures import FormData
 
 from app.errors import NpoError
 from app.procedures.model import Procedure
+from app.procedures.naming import path_name, step_name
 from app.procedures.shipped import PROCEDURES_DIR
 from app.reports.budgets import stage1_coverage
 from app.reports.runs import StageRun, load_stage_run
 from app.reports.sections.registry import load_reported
 from app.reports.signing import Signer
+from app.session import stored_procedure
 from app.station import Station
 from app.storage.store import Store, count_states
 from app.web import i18n
@@ -104,6 +106,7 @@ class Console:
             "num": lambda value: fmt(value, lang),
             "lim": lambda low, high, unit="": texts.limits(low, high, unit, lang),
             "binding": lambda name, value: texts.binding(name, value, lang),
+            "step_name": lambda procedure, path: path_name(procedure, path, lang),
             "path": request.url.path,
             "query": request.url.query,
             **values,
@@ -157,6 +160,8 @@ class Console:
             info = store.show_run(run_id)
             info["children"] = [store.show_run(child) for child in info["child_runs"]]
             info["final_states"] = {r: store.final_states(r) for r in [run_id, *info["child_runs"]]}
+            for run in [info, *info["children"]]:
+                run["followed"] = _followed(store, run["run_id"])
         info["lab"] = lab
         info["who"] = {} if lab else self.manager.accounts.step_users(run_id)
         for child in [] if lab else info["children"]:
@@ -207,11 +212,7 @@ class Console:
         outside a loop first."""
         with Store(db) as store:
             stage = load_stage_run(store, run["run_id"])
-        titles = {
-            step.id: step.title.get(lang)
-            for step in (stage.procedure.walk() if stage.procedure else ())
-            if step.title is not None
-        }
+        steps = {step.id: step for step in (stage.procedure.walk() if stage.procedure else ())}
         groups: dict[str, dict[str, Any]] = {}
         for m in run["measurements"]:
             if m["verdict"] is None:
@@ -227,7 +228,12 @@ class Console:
                 },
             )
             step_id = m["step_path"].rsplit(".", 1)[-1]
-            label = titles.get(step_id) or texts.term("check", m["name"].rsplit(".", 1)[-1], lang)
+            step = steps.get(step_id)
+            check = m["name"].rsplit(".", 1)[-1]
+            if step is not None and (step.title is not None or check not in texts.terms("check", lang)):
+                label = step_name(step, lang)
+            else:
+                label = texts.term("check", check, lang)
             group["checks"].append(dict(m, run_id=run["run_id"], label=label))
         listed = sorted(groups.values(), key=lambda g: (g["scope"] != "", _scope_number(g["scope"])))
         for group in listed:
@@ -339,3 +345,11 @@ async def checked_form(request: Request) -> FormData:
     except FieldTooLong as error:
         raise HTTPException(400, str(error)) from None
     return form
+
+
+def _followed(store: Store, run_id: int) -> Procedure | None:
+    """The procedure a stored run followed, to name its steps; None when this software cannot read it."""
+    try:
+        return stored_procedure(store, run_id)
+    except NpoError:
+        return None

@@ -34,6 +34,7 @@ from app.engine.events import (
 from app.engine.plan import Occurrence, expand, parameters_of
 from app.errors import NpoError
 from app.procedures.model import Procedure
+from app.procedures.naming import step_name
 from app.procedures.parameters import ParameterError, override_value
 from app.session import Bench, Session, resumable, stored_procedure, trims
 from app.station import Station
@@ -440,7 +441,7 @@ class RunManager:
             procedure.title.get(live.lang),
             len(plan),
             plan,
-            loop_step.title.get(live.lang) if loop_step and loop_step.title else loop_id,
+            step_name(loop_step, live.lang) if loop_step else loop_id,
             cells,
         )
         finished = live.store.final_states(run_id)

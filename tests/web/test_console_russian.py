@@ -96,6 +96,8 @@ def test_a_russian_run_on_a_database_with_an_english_one(russian: Server, page: 
     prompt = page.inner_text("#question .prompt")
     assert "93° 0′ 0″ отличается от заданного 90° 0′ 0″ на 3° 0′ 0″" in prompt, prompt
     assert_russian(page, "the question of a far reading")
+    where = page.inner_text(".progress-row")
+    assert "Установка стенда в положение Ψ, Θ, Φ" in where and "Положения стенда 1/1" in where, where
     page.click("#answer-yes")
     wait_key(page, "stand.theta")
     angle(page, "0")
@@ -111,6 +113,8 @@ def test_a_russian_run_on_a_database_with_an_english_one(russian: Server, page: 
     assert page.get_attribute("#run-status", "data-status") in ("passed", "failed")
     assert_russian(page, "the finished run's page")
     assert "оператор подтвердил отсчёт" in page.inner_text("main")
+    steps = page.inner_text("table.steps")
+    assert "Отсчёт ЦВX\npositions[1].u_x" in steps, steps
     with Store(russian.db) as store:
         runs = store.list_runs()
         assert [r["procedure"] for r in runs] == ["stage3_kpa5", "stage3_kpa5"]
