@@ -25,6 +25,7 @@ from app.cli.progress import TerminalProgress
 from app.cli.tables import print_table, table_lines
 from app.errors import NpoError
 from app.procedures.model import Procedure
+from app.procedures.naming import step_name, untitled
 from app.procedures.parameters import ParameterError, override_value
 from app.procedures.shipped import procedure_path
 from app.reports.sections.registry import load_reported
@@ -132,6 +133,11 @@ def _validate(args: argparse.Namespace) -> int:
             continue
         count = sum(1 for _ in procedure.walk())
         print(f"{procedure.source}: ok — {procedure.id} {procedure.version}, {count} steps")
+        for step in untitled(procedure):
+            shown = " / ".join(dict.fromkeys(step_name(step, lang) for lang in ("ru", "en")))
+            print(
+                f"warning: {step.where}: '{step.id}' has no title in both languages: shown as {shown}", file=sys.stderr
+            )
     return status
 
 

@@ -30,3 +30,9 @@ def path_name(procedure: Procedure | None, path: str, lang: str) -> str:
     step_id = _INDEX.sub("", path).rsplit(".", 1)[-1]
     step = next((s for s in procedure.walk() if s.id == step_id), None)
     return step_name(step, lang) if step is not None else path
+
+
+def untitled(procedure: Procedure) -> list[Step]:
+    """The steps and loops an operator would see named by their kind and id, or in one language in
+    both (a title given as one text, or in one language only): what `npo validate` warns of."""
+    return [step for step in procedure.walk() if step.title is None or step.title.ru == step.title.en]
