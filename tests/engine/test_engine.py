@@ -88,7 +88,7 @@ def test_a_run_goes_through_every_step_and_records_it(tmp_path: Path, store) -> 
     assert notes[0] == "a = 1, b = 10, repeat 1" and notes[1] == "a = 1, b = 10, repeat 2"
     started = [e for e in events if isinstance(e, StepStarted)]
     assert started[0].index == 1 and started[0].total == 26
-    assert started[-1].loops == (("matrix", 8, 8),)
+    assert started[-1].loops == (("loop (matrix)", 8, 8),)
 
 
 def test_a_declined_instruction_fails_the_step(tmp_path: Path, store) -> None:
