@@ -4,6 +4,7 @@ run's language, and `npo runs show` with the check's U and rule."""
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -62,7 +63,8 @@ def test_a_conditional_pass_is_said_so(tmp_path: Path, lang: str, reading: str, 
     run = ["run", "rules.yaml", "--station", "station.yaml", "--device", "SN-1", "--operator", "T"]
     done = npo(tmp_path, *run, "--db", "npo.sqlite", "--lang", lang, answer=f"{reading}\n")
     assert done.returncode == 0, done.stdout + done.stderr
-    check_line = next(line for line in done.stdout.splitlines() if line.strip().startswith("reading ="))
+    # the check's value, on the line under its step's (which names it)
+    check_line = next(line for line in done.stdout.splitlines() if re.match(r"\s+-?\d", line))
     assert check_line.endswith(f" {verdict}"), check_line
     if summary is None:
         assert "guard band" not in done.stdout

@@ -84,10 +84,10 @@ def test_a_database_accepts_a_procedure_in_the_other_language(two_languages) -> 
 
 def test_npo_run_says_its_start_and_its_end_in_the_runs_language(two_languages) -> None:
     _, (english, russian) = two_languages
-    assert "run 1 started: stage3_kpa5 1.1 on device SN-001" in english.stdout
-    assert "run 1 (stage3_kpa5 1.1, device SN-001): passed" in english.stdout
-    assert "прогон 2 начат: stage3_kpa5 1.1, прибор SN-001" in russian.stdout
-    assert "прогон 2 (stage3_kpa5 1.1, прибор SN-001): пройден" in russian.stdout
+    assert "run 1 started: stage3_kpa5 1.1.1 on device SN-001" in english.stdout
+    assert "run 1 (stage3_kpa5 1.1.1, device SN-001): passed" in english.stdout
+    assert "прогон 2 начат: stage3_kpa5 1.1.1, прибор SN-001" in russian.stdout
+    assert "прогон 2 (stage3_kpa5 1.1.1, прибор SN-001): пройден" in russian.stdout
     steps = re.search(r"^  \w+ \(\w+: (\d+)\)$", english.stdout, re.MULTILINE)
     assert steps is not None, english.stdout
     assert f"  шаги (пройден: {steps[1]})" in russian.stdout, "the same run's steps counted in Russian"
