@@ -151,6 +151,7 @@ steps:
             name: error
           - id: error_budget
             kind: compute
+            title: {ru: "Бюджет неопределённости азимута", en: "The azimuth's uncertainty budget"}
             function: stage2_error_budget
             inputs: {series: $eps_n, uncertainty: $uncertainty}
             name: error_budget

@@ -153,6 +153,7 @@ steps:
         name: errors
       - id: budgets
         kind: compute
+        title: {ru: "Бюджеты неопределённости Ψ, Θ, Φ", en: "The uncertainty budgets of Ψ, Θ, Φ"}
         function: stage3_error_budgets
         inputs: {series: $eps_n, uncertainty: $uncertainty, u_x: $u_x, u_y: $u_y,
                  theta_deg: $tilt.theta_deg, phi_deg: $tilt.phi_deg, lat_deg: $site.latitude_deg, g_ms2: $site.g_ms2,
