@@ -66,7 +66,7 @@ def test_the_installed_package_runs_the_demo_and_reports_from_any_folder(tmp_pat
     installed = run([str(python), "-c", "import app, drivers; print(app.__file__); print(drivers.__file__)"], elsewhere)
     assert all(line.startswith(str(venv)) for line in installed.split()), installed
     npo = str(venv / "bin" / "npo")
-    assert "campaign 1.0, 3 steps" in run([npo, "validate", "campaign"], elsewhere)
+    assert "campaign 1.0.1, 3 steps" in run([npo, "validate", "campaign"], elsewhere)
     demo = run([npo, "demo"], elsewhere)
     assert "итог: пройден" in demo, demo
     for suffix in ("ru.html", "ru.pdf", "en.html", "en.pdf"):

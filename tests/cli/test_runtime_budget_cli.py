@@ -6,6 +6,7 @@ repeats a seed's readings, so the first run (simple acceptance, a wide tolerance
 
 from __future__ import annotations
 
+import re
 import sqlite3
 import subprocess
 import sys
@@ -48,7 +49,10 @@ def test_the_terminal_says_a_series_within_its_u_of_the_limit_is_a_conditional_p
         ("ru", "условно годен", "условно годен (в защитной полосе): 1"),
     ):
         done = npo_run(tmp_path, "guarded.yaml", lang, edge)
-        line = next(line for line in done.stdout.splitlines() if line.strip().startswith("error.error_deg ="))
+        lines = done.stdout.splitlines()
+        # the check's value, on the line under its step's
+        check = {"en": "Azimuth error", "ru": "Погрешность азимута"}[lang]
+        line = lines[next(i for i, line in enumerate(lines) if re.match(rf"\[\d+/\d+\] .* · {check}$", line)) + 1]
         assert line.endswith(f" {verdict}"), line
         assert summary in done.stdout
     report = [NPO, "report", "3", "--db", str(tmp_path / "npo.sqlite"), "--format", "html", "--lang", "ru"]

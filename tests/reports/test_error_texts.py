@@ -38,11 +38,12 @@ from drivers.sim.bench import RELAY_UNIT, SimulatedBench
 from drivers.sim.modbus_server import FaultPlan
 
 DEVIATION = re.compile(
-    r'<tr><td class="c">\d+</td><td>([^<]*)</td><td class="c">\d+</td><td class="c">[^<]*</td><td>(.*?)</td>'
+    r'<tr><td class="c">\d+</td><td>[^<]*<br><span class="muted">([^<]*)</span></td><td class="c">\d+</td><td class="c">[^<]*</td><td>(.*?)</td>'
     r'<td class="c">',
     re.S,
 )
-"""A row of the protocol's table of the attempts that did not pass: the step's path and the reason."""
+"""A row of the protocol's table of the attempts that did not pass: the step's path (under its name) and
+the reason."""
 CODES = re.compile(
     r"«[^»]*»|'[^']*'|\$[\w.]+|\b[A-Z][A-Z0-9_]*_[A-Z0-9_]+\b|/dev/\S+?(?=,)|\b\d+[NEO][12]\b"
     r"|\b(?:platform|sa1|voltmeter_[xy]|stand)\b|\b[0-9a-f]{2}(?: [0-9a-f]{2})+\b"

@@ -3,6 +3,7 @@ embedded; a re-render is byte-identical; `npo report --verify` tells an issued f
 
 from __future__ import annotations
 
+import html
 import re
 import shutil
 import sqlite3
@@ -193,15 +194,16 @@ def test_the_records_notes_and_warnings_in_the_protocols_language(rendered: Rend
     """The campaign ran in Russian: its notes and warnings, recorded with their catalogue keys, read
     in English in the English protocol; the operator's reason for a skip stays as typed, marked as
     theirs, in both. A record made before the keys (schema 9) prints as stored."""
-    ru, en = (pdftotext(rendered.paths[(lang, "pdf")]) for lang in ("ru", "en"))
+    # the HTML's words: in the PDF the reason's lines wrap beside the step's name and path, which
+    # pdftotext reads in between them
+    ru, en = (" ".join(html.unescape(re.sub(r"<[^>]+>", " ", rendered.text(lang))).split()) for lang in ("ru", "en"))
     for russian in ("вольтметр, снимавший сигнал ДУС", "амплитуда ДУС не определена", "срок поверки истёк"):
         assert russian not in en and russian in ru
     assert "the sampling voltmeter failed: voltmeter_y on" in en
     assert "no rate sensor (ДУС) amplitude" in en
     assert "quadrant: its calibration was due on 2020-10-31 and has passed" in en
     assert "“вольтметр Y перегружен, отсчёт не взят” (the operator's words)" in en
-    # the reason's column is narrow beside the step's name: its words hyphenated over lines
-    assert "«вольтметр Y перегружен, отсчёт не взят» (слова оператора)" in unhyphenated(rendered.paths[("ru", "pdf")])
+    assert "«вольтметр Y перегружен, отсчёт не взят» (слова оператора)" in ru
     db = copy_db(rendered.db, tmp_path / "before-keys.sqlite")
     with sqlite3.connect(db) as conn:
         conn.execute("UPDATE steps SET note_said = NULL")
