@@ -42,7 +42,7 @@ def deviations(store: Store, run_id: int) -> dict[str, dict[str, str]]:
     for lang in ("ru", "en"):
         page = render_html(protocol, lang).decode("utf-8")
         rows = re.findall(
-            r'<tr><td class="c">\d+</td><td>([^<]*)</td><td class="c">\d+</td><td class="c">[^<]*</td><td>(.*?)</td>',
+            r'<tr><td class="c">\d+</td><td>[^<]*<br><span class="muted">([^<]*)</span></td><td class="c">\d+</td><td class="c">[^<]*</td><td>(.*?)</td>',
             page,
             re.S,
         )
