@@ -244,7 +244,7 @@ def _sinc(x: float) -> float:
 def _bench_share(condition: TransportCondition, seed: int, azimuths: Sequence[float]) -> list[TransportSeries]:
     bench = SimulatedBench(
         seed=seed,
-        time_scale=condition.time_scale,
+        time_scale=None if condition.request_step_s is not None else condition.time_scale,
         request_step_s=condition.request_step_s,
         trigger_latency_s=condition.latency_s,
         voltmeter_memory=condition.reading_memory,

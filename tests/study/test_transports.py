@@ -4,6 +4,7 @@ target, and `npo study eps-n --transports`. The full figures are `make bench` an
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -26,6 +27,16 @@ def test_a_few_series_through_the_transports() -> None:
     assert summary.harmonic_efficiency is not None and summary.efficiency_u is not None
     expected = summary.comparator_expected_deg
     assert expected is not None and expected > 5 * crb, "the comparator's expected spread, 9 times the fit's bound"
+
+
+def test_a_condition_on_the_stepped_clock_repeats_its_series_exactly() -> None:
+    """A step given beside a time scale puts the study's benches on the stepped clock (the benchmark's
+    condition): the same seed gives the same errors to the last bit, which the wall clock at 500× cannot."""
+    stepped = replace(QUICK, request_step_s=50.0)
+    first = run_transport_study(stepped, 2, seed=5, benches=2)
+    again = run_transport_study(stepped, 2, seed=5, benches=2)
+    assert [s.harmonic_error_deg for s in first.series] == [s.harmonic_error_deg for s in again.series]
+    assert first.series[0].harmonic_error_deg is not None
 
 
 def test_the_turns_each_estimator_needs_for_a_target() -> None:
