@@ -191,30 +191,10 @@ class ModbusPlatform:
         try:
             self.stop()
             self._discard_stale_events()
-            self._link.write_registers(
-                SPEED,
-                float_to_registers(speed_dps),
-                idempotent=True,
-                sent=said(
-                    "modbus.write_named_pair",
-                    name="SPEED",
-                    first=SPEED,
-                    last=SPEED + 1,
-                    value=said("modbus.speed", speed=said_significant(speed_dps)),
-                ),
+            self._write_float_pair(
+                "SPEED", SPEED, float_to_registers(speed_dps), said("modbus.speed", speed=said_significant(speed_dps))
             )
-            self._link.write_registers(
-                TARGET,
-                target,
-                idempotent=True,
-                sent=said(
-                    "modbus.write_named_pair",
-                    name="TARGET",
-                    first=TARGET,
-                    last=TARGET + 1,
-                    value=f"{series.target_deg:g}°",
-                ),
-            )
+            self._write_float_pair("TARGET", TARGET, target, f"{series.target_deg:g}°")
             step_deg = self._set_sample_step(sampling.step_deg) if sampling is not None else 0.0
             for direction in ("fwd", "rev"):
                 if sampling is None:
@@ -250,19 +230,17 @@ class ModbusPlatform:
     def _set_sample_step(self, step_deg: float) -> float:
         """SAMPLE_STEP; the step as the drive holds it (float32), which sets where its pulses fall."""
         registers = float_to_registers(step_deg)
+        self._write_float_pair("SAMPLE_STEP", SAMPLE_STEP, registers, f"{step_deg:g}°")
+        return registers_to_float(*registers)
+
+    def _write_float_pair(self, name: str, address: int, registers: list[int], value: object) -> None:
+        """A float32 setting in its two holding registers, said by the register's name and its value."""
         self._link.write_registers(
-            SAMPLE_STEP,
+            address,
             registers,
             idempotent=True,
-            sent=said(
-                "modbus.write_named_pair",
-                name="SAMPLE_STEP",
-                first=SAMPLE_STEP,
-                last=SAMPLE_STEP + 1,
-                value=f"{step_deg:g}°",
-            ),
+            sent=said("modbus.write_named_pair", name=name, first=address, last=address + 1, value=value),
         )
-        return registers_to_float(*registers)
 
     def _sampled_turn(self, series: _Series, direction: Direction, sampling: SamplingLegs, step_deg: float) -> None:
         """One direction with the sampling output on: the sampler armed before, the pulses' angles after."""

@@ -174,6 +174,12 @@ def _files_of_record(
     return edition, registry.files_of(store, revision.id), True
 
 
+def _check_formats(formats: Sequence[str]) -> None:
+    for fmt in formats:
+        if fmt not in FORMATS:
+            raise ValueError(f"format {fmt!r} is not html or pdf")
+
+
 def issue_protocols(
     store: Store,
     run_ids: Sequence[int],
@@ -191,9 +197,7 @@ def issue_protocols(
     ``signer`` signs what is issued now (None: issued unsigned, and the protocol says so);
     ``issued_by`` is recorded with every issue and copy (default: the operating-system user).
     """
-    for fmt in formats:
-        if fmt not in FORMATS:
-            raise ValueError(f"format {fmt!r} is not html or pdf")
+    _check_formats(formats)
     record = registry.issue(store, stage_run_ids(store, run_ids), today)
     protocol = build(store, record)
     today_iso = (today or dt.datetime.now(dt.UTC).date()).isoformat()
@@ -261,8 +265,7 @@ class ProvisionalProtocol:
         return f"{self.stem}.{lang}.{fmt}"
 
     def render(self, lang: str, fmt: str, study: StudyResult | None = None) -> bytes:
-        if fmt not in FORMATS:
-            raise ValueError(f"format {fmt!r} is not html or pdf")
+        _check_formats([fmt])
         html = _render(self.protocol, self.protocol.record, lang, study)
         return html if fmt == "html" else render_pdf(html, self.issued, f"{self.stem}/{lang}")
 
@@ -288,9 +291,7 @@ def provisional_protocols(
 ) -> list[Provisional]:
     """The provisional protocol of ``run_ids`` (`provisional_protocol`) written in each language and
     format: files named ``provisional-STATION-RUN``."""
-    for fmt in formats:
-        if fmt not in FORMATS:
-            raise ValueError(f"format {fmt!r} is not html or pdf")
+    _check_formats(formats)
     provisional = provisional_protocol(journal, run_ids, today)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -24,6 +24,7 @@ from app.maths.eps_n import Event, eps_n_from_events
 from app.station import load_station, open_instruments
 from drivers.errors import DriverError
 from drivers.modbus_platform import ModbusPlatform
+from drivers.protocols import ComparatorEvent
 from drivers.scpi_dmm import ScpiDmm
 from drivers.sim.bench import DEFAULT_REQUEST_STEP_S, SimulatedBench, default_model
 from drivers.sim.control import SimControl
@@ -102,14 +103,19 @@ def test_voltmeters_follow_sa1(bench: SimulatedBench, tmp_path: Path) -> None:
         assert instruments.close() == []
 
 
-def test_a_series_on_the_bench(bench: SimulatedBench) -> None:
+def one_series(bench: SimulatedBench) -> list[ComparatorEvent]:
+    """A series of one turn each way at 6 °/s with the device at Ψ 123°, Θ 5°, Φ −7°: its trips."""
     with SimControl(port=bench.modbus_port) as control:
         control.set_attitude(123.0, 5.0, -7.0)
     platform = ModbusPlatform(host=bench.host, port=bench.modbus_port, unit=1, settle_s=0.05)
     try:
-        events = platform.run_series(1.0, 6.0)
+        return platform.run_series(1.0, 6.0)
     finally:
         platform.close()
+
+
+def test_a_series_on_the_bench(bench: SimulatedBench) -> None:
+    events = one_series(bench)
     assert {(e.direction, e.slope) for e in events} == {("fwd", "up"), ("fwd", "down"), ("rev", "up"), ("rev", "down")}
     result = eps_n_from_events(Event(e.direction, e.slope, e.angle_deg) for e in events)
     error = (result.eps_n_deg - bench.model.eps_n_deg() + 180) % 360 - 180
@@ -141,13 +147,7 @@ def test_on_the_stepped_clock_time_moves_by_a_step_at_each_request_to_the_bench(
 def stepped_series(seed: int) -> tuple[list[tuple[str, str, float]], float]:
     """A series of one turn each way on a fresh bench on the stepped clock: its trips, and the true εN."""
     with SimulatedBench(seed=seed, request_step_s=50.0) as bench:
-        with SimControl(port=bench.modbus_port) as control:
-            control.set_attitude(123.0, 5.0, -7.0)
-        platform = ModbusPlatform(host=bench.host, port=bench.modbus_port, unit=1, settle_s=0.05)
-        try:
-            events = platform.run_series(1.0, 6.0)
-        finally:
-            platform.close()
+        events = one_series(bench)
         return [(e.direction, e.slope, e.angle_deg) for e in events], bench.model.eps_n_deg()
 
 
