@@ -261,6 +261,9 @@ class transaction:  # named as the function it replaced: ``with transaction(conn
             raise StorageError(
                 f"{shown(self.path)}: cannot write the results database ({error}); what was committed before is intact"
             ) from None
+        except BaseException:  # Stopped (SIGTERM) may come just after BEGIN, before the with-block owns it
+            rollback(self.conn)
+            raise
         return self.conn
 
     def __exit__(self, kind: type[BaseException] | None, error: BaseException | None, trace: object) -> None:
@@ -270,6 +273,9 @@ class transaction:  # named as the function it replaced: ``with transaction(conn
                 return
             except DatabaseError as refused:
                 error = refused
+            except BaseException:  # SIGTERM's Stopped raised here must not leave the transaction open
+                rollback(self.conn)
+                raise
         rollback(self.conn)
         if isinstance(error, DatabaseError):
             raise StorageError(

@@ -25,6 +25,7 @@ from app.storage.connection import (
     insert_rows,
     inserted_ids,
     is_server,
+    rollback,
     shown,
     transaction,
 )
@@ -323,12 +324,18 @@ class _Write(transaction):
 
     def __enter__(self) -> Connection:
         conn = super().__enter__()
-        self.store._writer = threading.get_ident()
+        try:
+            self.store._writer = threading.get_ident()
+        except BaseException:  # Stopped (SIGTERM) before the with-block owns the transaction
+            rollback(conn)
+            raise
         return conn
 
     def __exit__(self, kind: type[BaseException] | None, error: BaseException | None, trace: object) -> None:
-        self.store._writer = None
-        super().__exit__(kind, error, trace)
+        try:
+            super().__exit__(kind, error, trace)
+        finally:
+            self.store._writer = None
 
 
 class Store:

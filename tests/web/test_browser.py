@@ -65,8 +65,10 @@ ROOM = (("ambient.air_temperature_c", "21.5"), ("ambient.pressure_kpa", "100.2")
 
 
 def room(page: Any) -> None:
-    for key, value in ROOM:
-        wait_key(page, key)
+    for number, (key, value) in enumerate(ROOM):
+        # the run's first question comes after its instruments are opened and identified: on a machine
+        # loaded by the other worker's kill-and-resume processes that took over the 20 s of the others
+        wait_key(page, key, timeout_ms=60_000 if number == 0 else 20_000)
         page.fill("#answer-value", value)
         page.click("#answer-send")
 
