@@ -196,6 +196,32 @@ def test_a_bad_entry_is_asked_again_with_the_reason(console: Server, page: Any, 
     assert [a["path"] for a in refused] == ["ambient", "positions[1].stand", "positions[1].stand"]
 
 
+def test_what_is_typed_survives_the_event_stream_reconnecting(console: Server, page: Any) -> None:
+    """A stream that opens sends every panel as it stands, the question the page shows among them:
+    the operator's half-typed answer stays (once, a loaded machine's late stream emptied the field
+    between the test's typing and its click, and "" was refused as not a number)."""
+    run_id = start_run(page, console, "stage3_kpa5", "НПО-106", "Petrov", **ONE_POSITION)
+    question = wait_key(page, "ambient.air_temperature_c")
+    page.route("**/events", lambda route: route.fulfill(status=503, body="down"))  # the network drops
+    page.reload()
+    assert wait_key(page, "ambient.air_temperature_c") == question
+    page.evaluate(
+        "() => { window.questionFrames = 0; document.body.addEventListener('htmx:sseBeforeMessage',"
+        " (event) => { if (event.target.id === 'panel-question') window.questionFrames += 1; }); }"
+    )
+    page.fill("#answer-value", "21.5")
+    page.unroute("**/events")  # back: the stream reconnects and sends the question again
+    page.wait_for_function("() => window.questionFrames > 0")
+    assert page.input_value("#answer-value") == "21.5"
+    page.click("#answer-send")
+    wait_key(page, "ambient.pressure_kpa")
+    page.click("#abort")
+    assert final_status(page) == "aborted"
+    with Accounts(console.db) as accounts:
+        answers = [a["detail"] for a in accounts.actions(run_id) if a["action"] in ("answer", "refused")]
+    assert answers[:1] == ["ambient.air_temperature_c: '21.5'"], answers
+
+
 def test_a_reload_and_another_browser_show_the_same_run(console: Server, browser: Any, page: Any) -> None:
     run_id = start_run(page, console, "stage3_kpa5", "НПО-103", "Sidorov", **ONE_POSITION)
     room(page)
