@@ -10,6 +10,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from app.engine import psi_record
 from app.maths import attitude, calibration, earth, error_budgets, reference
 from app.maths.angles import angle_error_deg, wrap_360
 from app.maths.dus_signal import check_dus_signal
@@ -265,7 +266,8 @@ def _stage3_error_budgets(
     """The budgets of a stage-3 position's errors of Ψ, Θ and Φ as its protocol prints them
     (`error_budgets.position_budgets`), the εN noise pooled over the run's series so far. Ψ's U is the
     one the protocol reports: the GUM's where the Monte Carlo (seeded with the position's number, as
-    the protocol seeds it) validates it, else the Monte Carlo's (``psi_method``); its u is then U/k."""
+    the protocol seeds it) validates it, else the Monte Carlo's (``psi_method``); its u is then U/k. The
+    Monte Carlo's figures are stored with it for the protocol (`psi_record`)."""
 
     def reading(fields: Mapping[str, Any]) -> error_budgets.Reading:
         n = fields.get("n")
@@ -289,13 +291,9 @@ def _stage3_error_budgets(
         pooled=error_budgets.pooled_noise([*map(error_budgets.SeriesFigures.of, series_earlier), figures]),
     )
     psi = error_budgets.psi_evaluation(found.psi_inputs, error_budgets.PSI_SEED + iteration)
-    psi_figures = _budget_figures(psi.budget if psi is not None else None, "psi")
-    if psi is not None:
-        psi_figures["psi_expanded_u_deg"] = psi.expanded_u_deg
-        psi_figures["psi_u_deg"] = psi.expanded_u_deg / psi.budget.k if psi.method == "mc" else psi.budget.combined_u
     return {
-        **psi_figures,
-        "psi_method": psi.method if psi is not None else None,
+        **_budget_figures(psi.budget if psi is not None else None, "psi"),
+        **(psi_record.figures(psi) if psi is not None else {}),
         **_budget_figures(found.theta, "theta"),
         **_budget_figures(found.phi, "phi"),
     }
@@ -405,7 +403,7 @@ FUNCTIONS: dict[str, Function] = {
                 "zero_y_v": "V",
                 "axis_tilt_deg": "deg",
             },
-            {**_figures("psi_"), "psi_method": "", **_figures("theta_"), **_figures("phi_")},
+            {**_figures("psi_"), **psi_record.UNITS, **_figures("theta_"), **_figures("phi_")},
             frozenset({"zero_x_v", "zero_y_v", "axis_tilt_deg"}),
             whole=frozenset({"series", "uncertainty", "u_x", "u_y"}),
             pools=("series", "run"),

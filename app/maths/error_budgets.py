@@ -478,6 +478,15 @@ def psi_evaluation(psi: PsiInputs | None, seed: int, trials: int = PSI_TRIALS) -
     try:
         monte_carlo = psi_monte_carlo(psi, trials, seed)
     except AttitudeError:
+        monte_carlo = None
+    return validated_evaluation(linear, monte_carlo, seed)
+
+
+def validated_evaluation(linear: PsiBudget, monte_carlo: PsiMonteCarlo | None, seed: int) -> PsiEvaluation:
+    """The linear budget validated against the Monte Carlo run with ``seed`` (None: it could not run, and
+    the GUM's U stands) after JCGM 101 §8, and the U that follows: the run's budget step evaluates it
+    with `psi_evaluation`, and its protocol again from the Monte Carlo's figures the step stored."""
+    if monte_carlo is None:
         return PsiEvaluation(linear, None, None, linear.budget.expanded_u, "gum", seed)
     validation = validate_psi(linear, monte_carlo, PSI_SIGNIFICANT_DIGITS)
     low = wrap_180(monte_carlo.interval_deg[0] - linear.psi_deg)

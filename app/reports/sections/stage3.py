@@ -15,8 +15,11 @@ from typing import ClassVar
 from matplotlib.figure import Figure
 
 from app.calibration_chain import FIELDS, recorded_values
+from app.engine import psi_record
+from app.engine.values import from_measurements
 from app.errors import NpoError
 from app.figures import WIDTH_IN, style, to_svg
+from app.maths.psi_uncertainty import PsiBudget, PsiInputs
 from app.maths.uncertainty import Budget
 from app.procedures.decision import combined
 from app.procedures.model import Procedure
@@ -64,6 +67,9 @@ SERIES = Reads(
 )
 TILT = Reads("positions.tilt", "compute", "tilt", ("theta_deg", "phi_deg"))
 AZIMUTH = Reads("positions.azimuth", "compute", "azimuth", ("psi_deg", "gain"))
+BUDGETS = Reads("positions.budgets", "compute", "budgets", tuple(psi_record.UNITS))
+"""The Ψ evaluation the run's budget step stored; not among the section's reads: without it (a run of
+before, a procedure without the step) the protocol evaluates the budget itself."""
 ERRORS = Reads("positions.errors", "compute", "errors", ("psi_error_deg", "theta_error_deg", "phi_error_deg"))
 CHECKS = {angle: Reads(f"positions.check_{angle}", "check", f"errors.{angle}_error_deg") for angle in ANGLES}
 COMPUTED = {"psi": (AZIMUTH, "psi_deg"), "theta": (TILT, "theta_deg"), "phi": (TILT, "phi_deg")}
@@ -199,6 +205,19 @@ def _series_figures(run: StageRun, scope: str) -> SeriesFigures:
     return SeriesFigures.of({**fields, "estimator": run.text(path, SERIES.value("estimator"))})
 
 
+def _psi_evaluation(
+    run: StageRun, scope: str, inputs: PsiInputs | None, linear: PsiBudget | None, seed: int
+) -> PsiEvaluation | None:
+    """The Ψ error's evaluation as the run's budget step stored it (`psi_record`), or evaluated again —
+    its Monte Carlo run — where the step stored none (a run recorded before it did) or not this one."""
+    if linear is not None:
+        rows = run.measured.get(BUDGETS.at(scope), {})
+        stored = psi_record.stored_evaluation(from_measurements(BUDGETS.name, list(rows.values())), linear, seed)
+        if stored is not None:
+            return stored
+    return psi_evaluation(inputs, seed)
+
+
 def _position(
     run: StageRun,
     index: int,
@@ -227,7 +246,7 @@ def _position(
         series=_series_figures(run, scope),
         pooled=pooled,
     )
-    psi = psi_evaluation(found.psi_inputs, PSI_SEED + index)
+    psi = _psi_evaluation(run, scope, found.psi_inputs, found.psi, PSI_SEED + index)
     budgets: dict[str, Budget | None] = {
         "psi": psi.budget if psi is not None else None,
         "theta": found.theta,
