@@ -45,9 +45,9 @@ ends on the branch of the trials' mean ``psi_mc_psi_deg``."""
 def figures(evaluation: PsiEvaluation) -> dict[str, Any]:
     """What the budget step stores of ``evaluation`` (by the names of `UNITS`; a Monte Carlo that could not
     run gives its outcome and seed only)."""
-    mc_u = evaluation.method == "mc"
+    interval_taken = evaluation.method == "mc"
     found: dict[str, Any] = {
-        "psi_u_deg": evaluation.expanded_u_deg / evaluation.budget.k if mc_u else evaluation.budget.combined_u,
+        "psi_u_deg": evaluation.expanded_u_deg / evaluation.budget.k if interval_taken else evaluation.budget.combined_u,
         "psi_expanded_u_deg": evaluation.expanded_u_deg,
         "psi_method": evaluation.method,
         "psi_mc_seed": evaluation.seed,
