@@ -47,7 +47,9 @@ def figures(evaluation: PsiEvaluation) -> dict[str, Any]:
     run gives its outcome and seed only)."""
     interval_taken = evaluation.method == "mc"
     found: dict[str, Any] = {
-        "psi_u_deg": evaluation.expanded_u_deg / evaluation.budget.k if interval_taken else evaluation.budget.combined_u,
+        "psi_u_deg": evaluation.expanded_u_deg / evaluation.budget.k
+        if interval_taken
+        else evaluation.budget.combined_u,
         "psi_expanded_u_deg": evaluation.expanded_u_deg,
         "psi_method": evaluation.method,
         "psi_mc_seed": evaluation.seed,
