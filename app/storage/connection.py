@@ -217,12 +217,11 @@ def insert_rows(conn: Connection, table: str, columns: Sequence[str], rows: Sequ
 
 
 def inserted_ids(conn: Connection, table: str, columns: Sequence[str], rows: Sequence[Sequence[Any]]) -> list[int]:
-    """Many rows into one table, and their ids in the rows' order: on the server one pipelined
-    ``executemany`` (a statement a row, sent without waiting for each answer)."""
-    sql = _insert_sql(table, tuple(columns), " RETURNING id")
+    """Many rows into one table, and their ids in the rows' order: on the server in one statement."""
     if isinstance(conn, sqlite3.Connection):
+        sql = _insert_sql(table, tuple(columns), " RETURNING id")
         return [int(conn.execute(sql, row).fetchone()[0]) for row in rows]
-    return conn.executemany_returning(sql, rows)
+    return conn.inserted_ids(table, columns, rows)
 
 
 @functools.lru_cache(maxsize=64)

@@ -23,10 +23,11 @@ import json
 import sqlite3
 import threading
 import uuid
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from concurrent.futures import Executor, ThreadPoolExecutor
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeAlias
 
 from app.errors import NpoError
 from app.storage.connection import Connection, StorageError, connect, insert_rows, is_server, shown, transaction
@@ -287,12 +288,27 @@ def prepare_journal(conn: sqlite3.Connection) -> None:
     conn.executescript(journal_schema())
 
 
+MEASUREMENT_FIELDS = {field.name: field.default for field in dataclasses.fields(Measurement)}
+"""A measurement's fields and their defaults (a journal written by an older version has fewer)."""
+
+
+def _measurement(data: dict[str, Any]) -> Measurement:
+    """``Measurement(**data)``, without the constructor a frozen dataclass is given (an
+    ``object.__setattr__`` a field): a backlog holds thousands of measurements, and the constructor
+    was half of decoding their steps."""
+    if "name" not in data or not data.keys() <= MEASUREMENT_FIELDS.keys():
+        return Measurement(**data)  # refused as the constructor refuses it
+    measurement = object.__new__(Measurement)
+    vars(measurement).update(MEASUREMENT_FIELDS, **data)
+    return measurement
+
+
 def _step_record(data: dict[str, Any]) -> StepRecord:
     return StepRecord(
         state=data["state"],
         note=data["note"],
         error=data["error"],
-        measurements=[Measurement(**m) for m in data["measurements"]],
+        measurements=[_measurement(m) for m in data["measurements"]],
         readings={channel: list(values) for channel, values in data["readings"].items()},
         events=[(e[0], e[1], e[2]) for e in data["events"]],
         calibrations=[Calibration(**c) for c in data["calibrations"]],
@@ -338,23 +354,54 @@ def forward(journal: Connection, server: Store) -> int:
     server that cannot be reached or refuses a record raises StorageError, the records of that batch
     on held."""
     done = 0
-    while True:
-        rows = journal.execute(
-            "SELECT seq, station_id, run_uuid, run_seq, operation, payload, at, local_id FROM journal "
-            "WHERE forwarded IS NULL ORDER BY seq LIMIT ?",
-            (BATCH,),
-        ).fetchall()
-        if not rows:
-            return done
-        with server.write() as conn:
-            results = Batch(journal, server, conn, rows).apply()
-        at = now_iso()
-        with transaction(journal, "the journal"):
-            journal.executemany(
-                "UPDATE journal SET server_id = ?, forwarded = ? WHERE seq = ?",
-                [(result, at, row["seq"]) for row, result in zip(rows, results)],
-            )
-        done += len(rows)
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="journal-decoder") as decoder:
+        for rows, payloads in _batches(journal, decoder):
+            with server.write() as conn:
+                results = Batch(journal, server, conn, rows, payloads).apply()
+            at = now_iso()
+            with transaction(journal, "the journal"):
+                journal.executemany(
+                    "UPDATE journal SET server_id = ?, forwarded = ? WHERE seq = ?",
+                    [(result, at, row["seq"]) for row, result in zip(rows, results)],
+                )
+            done += len(rows)
+    return done
+
+
+Payload: TypeAlias = "tuple[dict[str, Any], StepRecord | None]"
+"""A record's arguments, and the step it records (a ``record_step``'s)."""
+
+
+def _held(journal: Connection, after: int) -> list[Any]:
+    return journal.execute(
+        "SELECT seq, station_id, run_uuid, run_seq, operation, payload, at, local_id FROM journal "
+        "WHERE forwarded IS NULL AND seq > ? ORDER BY seq LIMIT ?",
+        (after, BATCH),
+    ).fetchall()
+
+
+def _payloads(rows: Sequence[Any]) -> list[Payload]:
+    decoded = []
+    for row in rows:
+        payload = json.loads(row["payload"])
+        decoded.append((payload, _step_record(payload["record"]) if row["operation"] == "record_step" else None))
+    return decoded
+
+
+def _batches(journal: Connection, decoder: Executor) -> Iterator[tuple[list[Any], list[Payload]]]:
+    """The held records a batch at a time, with their payloads decoded. The next batch is read, and
+    decoded in ``decoder``'s thread, while the server takes this one: a station's processor is idle
+    while it waits for the server, and decoding was a sixth of forwarding a backlog."""
+    rows = _held(journal, 0)
+    payloads = _payloads(rows)
+    while rows:
+        following = _held(journal, rows[-1]["seq"])
+        upcoming = decoder.submit(_payloads, following)
+        yield rows, payloads
+        if not following:  # any written while this batch went to the server
+            following = _held(journal, rows[-1]["seq"])
+            upcoming = decoder.submit(_payloads, following)
+        rows, payloads = following, upcoming.result()
 
 
 class Batch:
@@ -362,10 +409,13 @@ class Batch:
     applied in order and their receipts written. Consecutive steps go to the server together
     (`insert_steps`: a COPY a table), the rest one by one through the store."""
 
-    def __init__(self, journal: Connection, server: Store, conn: Connection, rows: Sequence[Any]) -> None:
+    def __init__(
+        self, journal: Connection, server: Store, conn: Connection, rows: Sequence[Any], payloads: Sequence[Payload]
+    ) -> None:
         self.server = server
         self.conn = conn
         self.rows = rows
+        self.payloads = payloads
         self.ids = Ids(journal, {}, conn)
         self.results: dict[int, int | None] = self._receipts()
         self.steps: list[tuple[Any, StepEntry]] = []
@@ -393,14 +443,13 @@ class Batch:
     def apply(self) -> list[int | None]:
         """The row each record made on the server (None: none), in the batch's order."""
         received = []
-        for row in self.rows:
+        for row, (payload, record) in zip(self.rows, self.payloads, strict=True):
             if row["seq"] in self.results:
                 self._learn(row, self.results[row["seq"]])
                 continue
             received.append(row)
-            payload = json.loads(row["payload"])
-            if row["operation"] == "record_step":
-                self.steps.append((row, self._step(row, payload)))
+            if record is not None:
+                self.steps.append((row, self._step(row, payload, record)))
                 continue
             self._flush()
             self.server.clock = functools.partial(str, row["at"])
@@ -427,7 +476,7 @@ class Batch:
         )
         return [self.results[row["seq"]] for row in self.rows]
 
-    def _step(self, row: Any, payload: dict[str, Any]) -> StepEntry:
+    def _step(self, row: Any, payload: dict[str, Any], record: StepRecord) -> StepEntry:
         run_id = self.ids.server("create_run", payload["run"])
         assert run_id is not None
         return StepEntry(
@@ -436,7 +485,7 @@ class Batch:
             payload["kind"],
             payload["attempt"],
             payload["started"],
-            _step_record(payload["record"]),
+            record,
             payload["device_serial"],
             finished=str(row["at"]),
         )

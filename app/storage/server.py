@@ -29,6 +29,9 @@ BEGIN IMMEDIATE makes them, so a look-up then an insert (a device, a procedure, 
 number) means the same on both."""
 MIGRATION_LOCK = 0x4E504F + 1
 CONNECT_TIMEOUT_S = 10
+ROWS_A_STATEMENT = 1000
+"""Rows in one multi-row INSERT: a thousand steps of eleven columns are well inside the protocol's
+65,535 parameters a statement."""
 
 
 class ServerRow:
@@ -116,14 +119,22 @@ class ServerConnection:
         except psycopg.Error as error:
             raise _translated(error) from None
 
-    def executemany_returning(self, sql: str, rows: Iterable[Sequence[Any]]) -> list[int]:
-        """``executemany`` of an ``INSERT … RETURNING id`` (pipelined): the ids, in the rows' order."""
+    def inserted_ids(self, table: str, columns: Sequence[str], rows: Sequence[Sequence[Any]]) -> list[int]:
+        """The rows into ``table`` by ``INSERT … VALUES (…), (…), … RETURNING id``, `ROWS_A_STATEMENT` to
+        a statement: their ids in the rows' order. One statement, where one a row (pipelined) had the
+        server parse and plan each; the ids are sorted, since the identity column numbers the rows in
+        the order the statement inserts them, its VALUES' order."""
+        ids: list[int] = []
+        row_marks = "(" + ", ".join("%s" for _ in columns) + ")"
         try:
-            with self.raw.cursor() as cursor:
-                cursor.executemany(_dialect(sql), [tuple(row) for row in rows], returning=True)
-                return [int(row[0]) for result in cursor.results() if (row := result.fetchone()) is not None]
+            for start in range(0, len(rows), ROWS_A_STATEMENT):
+                chunk = rows[start : start + ROWS_A_STATEMENT]
+                sql = f"INSERT INTO {table} ({', '.join(columns)}) VALUES {', '.join([row_marks] * len(chunk))} RETURNING id"
+                found = self.raw.execute(sql, [value for row in chunk for value in row]).fetchall()
+                ids += sorted(int(row[0]) for row in found)
         except psycopg.Error as error:
             raise _translated(error) from None
+        return ids
 
     def copy_rows(self, table: str, columns: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:
         """``COPY table (columns) FROM STDIN``: the rows in one stream (needs only INSERT on the table)."""

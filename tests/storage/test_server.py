@@ -17,8 +17,9 @@ from support.sim_campaign import stage_run
 
 from app.cli.main import main
 from app.reports import registry
-from app.storage.connection import StorageError, connect, migrations, shown
+from app.storage.connection import StorageError, connect, inserted_ids, migrations, shown
 from app.storage.journal import Backlog, JournaledStore
+from app.storage.server import ROWS_A_STATEMENT
 from app.storage.store import Store
 from app.web.accounts import AccountError, Accounts
 
@@ -203,3 +204,14 @@ def test_the_roles_of_docs_lab_server_md(postgres: Cluster, tmp_path: Path) -> N
         assert [r["device"] for r in viewer.list_runs()] == ["SN-ROLES", "SN-ROLES-J"]
         with pytest.raises(StorageError, match="permission denied"):
             viewer.log(run_id, "note", "a viewer writes nothing")
+
+
+def test_rows_inserted_in_statements_of_many_rows_get_their_own_ids(postgres: Cluster) -> None:
+    rows = [(f"SN-{n:04d}", f"type {n % 7}") for n in range(2 * ROWS_A_STATEMENT + 500)]
+    with Store(postgres.new_database()) as store:
+        with store.write() as conn:
+            conn.execute("INSERT INTO devices (serial) VALUES ('SN-before')")
+            ids = inserted_ids(conn, "devices", ("serial", "type"), rows)
+        found = {row[0]: (row[1], row[2]) for row in store.conn.execute("SELECT id, serial, type FROM devices")}
+    assert len(set(ids)) == len(rows) and ids == sorted(ids)
+    assert [found[row_id] for row_id in ids] == rows
