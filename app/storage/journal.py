@@ -23,11 +23,10 @@ import json
 import sqlite3
 import threading
 import uuid
-from collections.abc import Callable, Iterable, Iterator, Sequence
-from concurrent.futures import Executor, ThreadPoolExecutor
+from collections.abc import Callable, Iterable, Sequence
 from importlib import resources
 from pathlib import Path
-from typing import Any, TypeAlias
+from typing import Any
 
 from app.errors import NpoError
 from app.storage.connection import Connection, StorageError, connect, insert_rows, is_server, shown, transaction
@@ -354,54 +353,23 @@ def forward(journal: Connection, server: Store) -> int:
     server that cannot be reached or refuses a record raises StorageError, the records of that batch
     on held."""
     done = 0
-    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="journal-decoder") as decoder:
-        for rows, payloads in _batches(journal, decoder):
-            with server.write() as conn:
-                results = Batch(journal, server, conn, rows, payloads).apply()
-            at = now_iso()
-            with transaction(journal, "the journal"):
-                journal.executemany(
-                    "UPDATE journal SET server_id = ?, forwarded = ? WHERE seq = ?",
-                    [(result, at, row["seq"]) for row, result in zip(rows, results)],
-                )
-            done += len(rows)
-    return done
-
-
-Payload: TypeAlias = "tuple[dict[str, Any], StepRecord | None]"
-"""A record's arguments, and the step it records (a ``record_step``'s)."""
-
-
-def _held(journal: Connection, after: int) -> list[Any]:
-    return journal.execute(
-        "SELECT seq, station_id, run_uuid, run_seq, operation, payload, at, local_id FROM journal "
-        "WHERE forwarded IS NULL AND seq > ? ORDER BY seq LIMIT ?",
-        (after, BATCH),
-    ).fetchall()
-
-
-def _payloads(rows: Sequence[Any]) -> list[Payload]:
-    decoded = []
-    for row in rows:
-        payload = json.loads(row["payload"])
-        decoded.append((payload, _step_record(payload["record"]) if row["operation"] == "record_step" else None))
-    return decoded
-
-
-def _batches(journal: Connection, decoder: Executor) -> Iterator[tuple[list[Any], list[Payload]]]:
-    """The held records a batch at a time, with their payloads decoded. The next batch is read, and
-    decoded in ``decoder``'s thread, while the server takes this one: a station's processor is idle
-    while it waits for the server, and decoding was a sixth of forwarding a backlog."""
-    rows = _held(journal, 0)
-    payloads = _payloads(rows)
-    while rows:
-        following = _held(journal, rows[-1]["seq"])
-        upcoming = decoder.submit(_payloads, following)
-        yield rows, payloads
-        if not following:  # any written while this batch went to the server
-            following = _held(journal, rows[-1]["seq"])
-            upcoming = decoder.submit(_payloads, following)
-        rows, payloads = following, upcoming.result()
+    while True:
+        rows = journal.execute(
+            "SELECT seq, station_id, run_uuid, run_seq, operation, payload, at, local_id FROM journal "
+            "WHERE forwarded IS NULL ORDER BY seq LIMIT ?",
+            (BATCH,),
+        ).fetchall()
+        if not rows:
+            return done
+        with server.write() as conn:
+            results = Batch(journal, server, conn, rows).apply()
+        at = now_iso()
+        with transaction(journal, "the journal"):
+            journal.executemany(
+                "UPDATE journal SET server_id = ?, forwarded = ? WHERE seq = ?",
+                [(result, at, row["seq"]) for row, result in zip(rows, results)],
+            )
+        done += len(rows)
 
 
 class Batch:
@@ -409,13 +377,10 @@ class Batch:
     applied in order and their receipts written. Consecutive steps go to the server together
     (`insert_steps`: a COPY a table), the rest one by one through the store."""
 
-    def __init__(
-        self, journal: Connection, server: Store, conn: Connection, rows: Sequence[Any], payloads: Sequence[Payload]
-    ) -> None:
+    def __init__(self, journal: Connection, server: Store, conn: Connection, rows: Sequence[Any]) -> None:
         self.server = server
         self.conn = conn
         self.rows = rows
-        self.payloads = payloads
         self.ids = Ids(journal, {}, conn)
         self.results: dict[int, int | None] = self._receipts()
         self.steps: list[tuple[Any, StepEntry]] = []
@@ -443,13 +408,14 @@ class Batch:
     def apply(self) -> list[int | None]:
         """The row each record made on the server (None: none), in the batch's order."""
         received = []
-        for row, (payload, record) in zip(self.rows, self.payloads, strict=True):
+        for row in self.rows:
             if row["seq"] in self.results:
                 self._learn(row, self.results[row["seq"]])
                 continue
             received.append(row)
-            if record is not None:
-                self.steps.append((row, self._step(row, payload, record)))
+            payload = json.loads(row["payload"])
+            if row["operation"] == "record_step":
+                self.steps.append((row, self._step(row, payload)))
                 continue
             self._flush()
             self.server.clock = functools.partial(str, row["at"])
@@ -476,7 +442,7 @@ class Batch:
         )
         return [self.results[row["seq"]] for row in self.rows]
 
-    def _step(self, row: Any, payload: dict[str, Any], record: StepRecord) -> StepEntry:
+    def _step(self, row: Any, payload: dict[str, Any]) -> StepEntry:
         run_id = self.ids.server("create_run", payload["run"])
         assert run_id is not None
         return StepEntry(
@@ -485,7 +451,7 @@ class Batch:
             payload["kind"],
             payload["attempt"],
             payload["started"],
-            record,
+            _step_record(payload["record"]),
             payload["device_serial"],
             finished=str(row["at"]),
         )

@@ -122,16 +122,25 @@ class ServerConnection:
     def inserted_ids(self, table: str, columns: Sequence[str], rows: Sequence[Sequence[Any]]) -> list[int]:
         """The rows into ``table`` by ``INSERT … VALUES (…), (…), … RETURNING id``, `ROWS_A_STATEMENT` to
         a statement: their ids in the rows' order. One statement, where one a row (pipelined) had the
-        server parse and plan each; the ids are sorted, since the identity column numbers the rows in
-        the order the statement inserts them, its VALUES' order."""
+        server parse and plan each; written with the server's own ``$n`` placeholders, which psycopg
+        sends as they are (its ``%s`` are parsed in Python, ten milliseconds for a hundred steps). The
+        ids are sorted, since the identity column numbers the rows in the order the statement inserts
+        them, its VALUES' order."""
         ids: list[int] = []
-        row_marks = "(" + ", ".join("%s" for _ in columns) + ")"
+        width = len(columns)
         try:
-            for start in range(0, len(rows), ROWS_A_STATEMENT):
-                chunk = rows[start : start + ROWS_A_STATEMENT]
-                sql = f"INSERT INTO {table} ({', '.join(columns)}) VALUES {', '.join([row_marks] * len(chunk))} RETURNING id"
-                found = self.raw.execute(sql, [value for row in chunk for value in row]).fetchall()
-                ids += sorted(int(row[0]) for row in found)
+            with psycopg.RawCursor(self.raw, row_factory=_row_factory) as cursor:
+                for start in range(0, len(rows), ROWS_A_STATEMENT):
+                    chunk = rows[start : start + ROWS_A_STATEMENT]
+                    values = ", ".join(
+                        "(" + ", ".join(f"${row * width + column + 1}" for column in range(width)) + ")"
+                        for row in range(len(chunk))
+                    )
+                    cursor.execute(
+                        f"INSERT INTO {table} ({', '.join(columns)}) VALUES {values} RETURNING id",
+                        [value for row in chunk for value in row],
+                    )
+                    ids += sorted(int(row[0]) for row in cursor.fetchall())
         except psycopg.Error as error:
             raise _translated(error) from None
         return ids

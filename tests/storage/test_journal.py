@@ -11,7 +11,6 @@ import re
 import sqlite3
 import threading
 import time
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -22,17 +21,7 @@ from app.cli.main import main
 from app.engine.events import RunEvent, StepStarted
 from app.reports import registry
 from app.storage.connection import connect
-from app.storage.journal import (
-    BATCH,
-    JOURNALED,
-    Backlog,
-    Batch,
-    JournaledStore,
-    _batches,
-    _measurement,
-    forward,
-    prepare_journal,
-)
+from app.storage.journal import BATCH, JOURNALED, Backlog, JournaledStore, _measurement, forward, prepare_journal
 from app.storage.store import Calibration, Established, Measurement, RunInfo, StepRecord, Store
 
 
@@ -294,11 +283,9 @@ def test_a_batch_partly_applied_before_goes_through_once_in_order_each_row_on_it
         assert receipts.fetchone()[0] == 14
 
 
-def test_a_backlog_of_several_batches_goes_through_whole_with_a_record_written_while_it_went(
+def test_a_backlog_of_several_batches_goes_through_whole_every_row_on_its_step(
     postgres: Cluster, tmp_path: Path
 ) -> None:
-    """More steps than a batch holds, so the next batch is read and decoded (in the decoder's thread)
-    while the server takes one; one more record written while the last batch is on its way."""
     url = postgres.new_database()
     nowhere = f"postgresql://postgres@/npo?host={tmp_path}/no-server&port=1"
     journal = tmp_path / "journal.sqlite"
@@ -307,26 +294,14 @@ def test_a_backlog_of_several_batches_goes_through_whole_with_a_record_written_w
         run_id = store.create_run(lab_run("bench-b"), [])
         for n in range(steps):
             store.record_step(run_id, f"steps[{n}]", "measure", 1, "2026-01-01T00:00:00+00:00", step(n), "SN-F")
+        store.finish_run(run_id, "passed")
         run_uuid = store.run_row(run_id)["run_uuid"]
         with contextlib.closing(connect(journal)) as conn, Store(url) as server:
-            decoder = ThreadPoolExecutor(max_workers=1)
-            batches = []
-            for rows, payloads in _batches(conn, decoder):
-                batches.append(len(rows))
-                if len(batches) == 3:  # the last of the backlog: the finish comes while it is forwarded
-                    store.finish_run(run_id, "passed")
-                with server.write() as on_server:
-                    results = Batch(conn, server, on_server, rows, payloads).apply()
-                conn.executemany(
-                    "UPDATE journal SET server_id = ?, forwarded = 'now' WHERE seq = ?",
-                    [(result, row["seq"]) for row, result in zip(rows, results)],
-                )
-            decoder.shutdown()
-            assert batches == [BATCH, BATCH, steps + 1 - 2 * BATCH, 1]
+            assert forward(conn, server) == steps + 2
             assert Backlog(conn).count() == 0
     on_server, in_journal = content(url, run_uuid), content(journal, run_uuid)
     assert len(on_server["steps"]) == steps and on_server["run"][0][0] == "passed"
-    assert on_server == in_journal, "every row on its step"
+    assert on_server == in_journal
 
 
 def test_a_measurement_decoded_from_a_journal_is_the_one_recorded() -> None:
