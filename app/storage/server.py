@@ -103,6 +103,7 @@ class ServerConnection:
     def __init__(self, conn: psycopg.Connection[ServerRow], where: str) -> None:
         self.raw = conn
         self.where = where
+        self._column_types: dict[str, dict[str, int]] = {}
 
     def execute(self, sql: str, parameters: Sequence[Any] = ()) -> ServerCursor:
         try:
@@ -146,13 +147,32 @@ class ServerConnection:
         return ids
 
     def copy_rows(self, table: str, columns: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:
-        """``COPY table (columns) FROM STDIN``: the rows in one stream (needs only INSERT on the table)."""
+        """``COPY table (columns) FROM STDIN`` in the binary format: the rows in one stream (needs only
+        INSERT on the table). Binary, since a text COPY has the client format every number and the
+        server parse it back: the readings of a backlog took 18 ms of the station's processor as text,
+        7 as binary, and the COPY took 7 % less time."""
+        types = self.column_types(table)
         try:
-            with self.raw.cursor() as cursor, cursor.copy(f"COPY {table} ({', '.join(columns)}) FROM STDIN") as copy:
+            with (
+                self.raw.cursor() as cursor,
+                cursor.copy(f"COPY {table} ({', '.join(columns)}) FROM STDIN (FORMAT BINARY)") as copy,
+            ):
+                copy.set_types([types[column] for column in columns])
                 for row in rows:
                     copy.write_row(row)
         except psycopg.Error as error:
             raise _translated(error) from None
+
+    def column_types(self, table: str) -> dict[str, int]:
+        """The type (its oid) of each of ``table``'s columns, read from the server once a connection."""
+        if table not in self._column_types:
+            found = self.execute(
+                "SELECT attname, atttypid::bigint FROM pg_attribute "
+                "WHERE attrelid = ?::regclass AND attnum > 0 AND NOT attisdropped",
+                (table,),
+            ).fetchall()
+            self._column_types[table] = {row[0]: int(row[1]) for row in found}
+        return self._column_types[table]
 
     def begin(self) -> None:
         """BEGIN, then the writer's lock (see `WRITER_LOCK`)."""
