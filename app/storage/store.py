@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import hashlib
 import json
+import operator
 import os
 import socket
 import threading
 import uuid
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from contextlib import AbstractContextManager, nullcontext
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from datetime import UTC, datetime
 from itertools import count, repeat
 from pathlib import Path
@@ -70,6 +71,11 @@ class Measurement:
     rule_origin: str | None = None
     limit_source: str | None = None
     """provisional, ``specification: …`` or ``instruction: …``."""
+
+
+MEASUREMENT_COLUMNS = tuple(f.name for f in fields(Measurement))
+"""The measurements table's columns beside its step: a measurement's fields, by name."""
+_measurement_row = operator.attrgetter(*MEASUREMENT_COLUMNS)
 
 
 @dataclass(frozen=True)
@@ -251,11 +257,7 @@ def insert_steps(conn: Connection, entries: Sequence[StepEntry], clock: Callable
     states: list[tuple[Any, ...]] = []
     for entry, step_id, at in zip(entries, step_ids, times):
         record = entry.record
-        measurements += [
-            (step_id, m.name, m.value, m.text, m.unit, m.low, m.high, m.verdict)
-            + (m.expanded_uncertainty, m.coverage_factor, m.decision_rule, m.rule_origin, m.limit_source)
-            for m in record.measurements
-        ]
+        measurements += [(step_id, *_measurement_row(m)) for m in record.measurements]
         for channel, values in record.readings.items():
             readings += zip(repeat(step_id), repeat(channel), count(), values)
         events += [(step_id, seq, *event) for seq, event in enumerate(record.events)]
@@ -285,8 +287,7 @@ def insert_steps(conn: Connection, entries: Sequence[StepEntry], clock: Callable
     for table, columns, rows in (
         (
             "measurements",
-            ("step_id", "name", "value", "text", "unit", "low", "high", "verdict", "expanded_uncertainty")
-            + ("coverage_factor", "decision_rule", "rule_origin", "limit_source"),
+            ("step_id", *MEASUREMENT_COLUMNS),
             measurements,
         ),
         ("readings", ("step_id", "channel", "seq", "value"), readings),
