@@ -32,6 +32,26 @@ def console(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
     assert server.stop() == 0, "".join(server.output)
 
 
+@pytest.fixture(autouse=True)
+def bench_left_free(request: pytest.FixtureRequest, browser: Any) -> Iterator[None]:
+    """A run a failed test left waiting is aborted after it: the console has one bench, and the next
+    tests could not start theirs (one failure on CI once failed the two tests after it too)."""
+    yield
+    if "console" not in request.fixturenames:
+        return
+    server: Server = request.getfixturevalue("console")
+    context = browser.new_context()
+    try:
+        page = context.new_page()
+        page.on("dialog", lambda dialog: dialog.accept())
+        page.goto(server.url)  # the console opens on its active run, if it has one
+        if re.search(r"/runs/\d+$", page.url) and page.locator("#abort").count():
+            page.click("#abort")
+            page.wait_for_selector("#run-status", timeout=30_000)
+    finally:
+        context.close()
+
+
 # ---------------------------------------------------------------------------------- helpers
 def wait_key(page: Any, key: str, text: str | None = None, timeout_ms: int = 20_000) -> int:
     """Wait for the question ``key`` (its prompt containing ``text``); its id."""
