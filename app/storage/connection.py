@@ -211,7 +211,7 @@ def insert_rows(conn: Connection, table: str, columns: Sequence[str], rows: Sequ
     if not rows:
         return
     if isinstance(conn, sqlite3.Connection):
-        conn.executemany(_insert_sql(table, tuple(columns), ""), rows)
+        conn.executemany(_insert_sql(table, tuple(columns)), rows)
     else:
         conn.copy_rows(table, columns, rows)
 
@@ -219,15 +219,22 @@ def insert_rows(conn: Connection, table: str, columns: Sequence[str], rows: Sequ
 def inserted_ids(conn: Connection, table: str, columns: Sequence[str], rows: Sequence[Sequence[Any]]) -> list[int]:
     """Many rows into one table, and their ids in the rows' order: on the server in one statement."""
     if isinstance(conn, sqlite3.Connection):
-        sql = _insert_sql(table, tuple(columns), " RETURNING id")
-        return [int(conn.execute(sql, row).fetchone()[0]) for row in rows]
+        # the id is the rowid SQLite reports (every table's id is its INTEGER PRIMARY KEY): RETURNING
+        # would buffer the row and need a fetch, every step
+        sql = _insert_sql(table, tuple(columns))
+        ids = []
+        for row in rows:
+            rowid = conn.execute(sql, row).lastrowid
+            assert rowid is not None, "a row inserted has its rowid"
+            ids.append(rowid)
+        return ids
     return conn.inserted_ids(table, columns, rows)
 
 
 @functools.lru_cache(maxsize=64)
-def _insert_sql(table: str, columns: tuple[str, ...], returning: str) -> str:
+def _insert_sql(table: str, columns: tuple[str, ...]) -> str:
     # a step's record makes a few of these: built afresh each time, their text was a measurable share of a step
-    return f"INSERT INTO {table} ({', '.join(columns)}) VALUES ({', '.join('?' for _ in columns)}){returning}"
+    return f"INSERT INTO {table} ({', '.join(columns)}) VALUES ({', '.join('?' for _ in columns)})"
 
 
 def begin(conn: Connection) -> None:

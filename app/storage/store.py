@@ -2,17 +2,18 @@
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import operator
 import os
 import socket
 import threading
+import time
 import uuid
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass, field, fields
-from datetime import UTC, datetime
 from itertools import count, repeat
 from pathlib import Path
 from typing import Any
@@ -46,7 +47,17 @@ def count_states(states: Iterable[str]) -> dict[str, int]:
 
 
 def now_iso() -> str:
-    return datetime.now(UTC).isoformat(timespec="milliseconds")
+    """Now in UTC to the millisecond, ``2026-12-17T02:51:12.635+00:00`` (``datetime.isoformat``'s form).
+
+    Every step is stamped twice (started, finished): formatted by ``isoformat`` that was a measurable
+    share of a step, so the date and time of day are formatted once a second."""
+    seconds, milliseconds = divmod(time.time_ns() // 1_000_000, 1000)
+    return f"{_utc_second(seconds)}.{milliseconds:03d}+00:00"
+
+
+@functools.lru_cache(maxsize=2)
+def _utc_second(seconds: int) -> str:
+    return time.strftime("%Y-%m-%dT%H:%M:%S", time.gmtime(seconds))
 
 
 def sha256_text(text: str) -> str:
