@@ -8,6 +8,7 @@ resumed run restarts: a loop's iteration, or a `group` step).
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections.abc import Mapping
@@ -59,8 +60,10 @@ class Occurrence:
     first when a run resumes in their middle. The outermost `group` step around it (its path), else
     the innermost loop iteration (``positions[5]``); "" for a step that is a unit of its own."""
 
-    @property
+    @functools.cached_property
     def scopes(self) -> tuple[str, ...]:
+        """The scopes its values are looked up in, the run's own first (each `$` reference a step
+        resolves walks them: built once, not at each)."""
         return ("",) + tuple(loop.scope for loop in self.loops)
 
 

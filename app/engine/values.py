@@ -50,7 +50,8 @@ class Values:
         for loop in occurrence.loops:
             scope = self._scopes.setdefault(loop.scope, {})
             for name, value in loop.bindings.items():
-                scope.setdefault(name, {"": value})
+                if name not in scope:  # bound once an iteration, asked again by each of its steps
+                    scope[name] = {"": value}
 
     def put(self, occurrence: Occurrence, name: str, produced: Mapping[str, Any]) -> None:
         self._scopes.setdefault(occurrence.scopes[-1], {})[name] = dict(produced)

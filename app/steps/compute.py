@@ -89,7 +89,7 @@ def run(occurrence: Occurrence, ctx: Context) -> Outcome:
                     phase,
                 )
             )
-    return Outcome(StepRecord("passed", calibrations=calibrations), dict(outputs), dict(function.outputs))
+    return Outcome(StepRecord("passed", calibrations=calibrations), outputs, function.outputs)
 
 
 def _whole(occurrence: Occurrence, ctx: Context, given: Ref) -> dict[str, object]:

@@ -135,7 +135,7 @@ class Context:
 class Outcome:
     record: StepRecord
     produced: dict[str, Any] | None = None
-    units: dict[str, str] = field(default_factory=dict)
+    units: Mapping[str, str] = field(default_factory=dict)
     operator_gone: bool = False
     """The operator's input ended (EOF, an exhausted script): the run cannot go on."""
     stopped: Stopped | None = None
@@ -235,10 +235,12 @@ def placeholders(text: Text | None) -> set[str]:
 
 
 def limits(spec: Mapping[str, Any], occurrence: Occurrence, ctx: Context) -> tuple[float | None, float | None]:
-    resolved = {k: ctx.values.resolve(occurrence, spec.get(k)) for k in ("low", "high", "nominal", "tolerance")}
-    if resolved["nominal"] is not None:
-        return resolved["nominal"] - resolved["tolerance"], resolved["nominal"] + resolved["tolerance"]
-    return resolved["low"], resolved["high"]
+    resolve = ctx.values.resolve
+    nominal = resolve(occurrence, spec.get("nominal"))
+    if nominal is not None:  # then the checker allowed no low or high
+        tolerance = resolve(occurrence, spec.get("tolerance"))
+        return nominal - tolerance, nominal + tolerance
+    return resolve(occurrence, spec.get("low")), resolve(occurrence, spec.get("high"))
 
 
 @dataclass(frozen=True)
