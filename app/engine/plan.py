@@ -8,7 +8,6 @@ resumed run restarts: a loop's iteration, or a `group` step).
 
 from __future__ import annotations
 
-import functools
 import itertools
 import math
 from collections.abc import Mapping
@@ -60,11 +59,10 @@ class Occurrence:
     first when a run resumes in their middle. The outermost `group` step around it (its path), else
     the innermost loop iteration (``positions[5]``); "" for a step that is a unit of its own."""
 
-    @functools.cached_property
-    def scopes(self) -> tuple[str, ...]:
-        """The scopes its values are looked up in, the run's own first (each `$` reference a step
-        resolves walks them: built once, not at each)."""
-        return ("",) + tuple(loop.scope for loop in self.loops)
+    scopes: tuple[str, ...] = ("",)
+    """The scopes its values are looked up in: the run's own (""), then each loop's iteration from the
+    outermost in (`LoopPosition.scope`). Laid out with the plan, once an iteration: every `$` reference
+    a step resolves walks them."""
 
 
 def parameters_of(procedure: Procedure, overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
@@ -147,21 +145,30 @@ def expand(procedure: Procedure, parameters: Mapping[str, Any]) -> list[Occurren
         raise PlanTooLong(max(sizes, key=lambda item: item[0])[1].where, total)
     plan: list[Occurrence] = []
 
-    def visit(steps: tuple[Step, ...], prefix: str, loops: tuple[LoopPosition, ...], group: str, marked: bool) -> None:
+    def visit(
+        steps: tuple[Step, ...],
+        prefix: str,
+        loops: tuple[LoopPosition, ...],
+        scopes: tuple[str, ...],
+        group: str,
+        marked: bool,
+    ) -> None:
         """``marked``: inside a `group` step, which stays the group of everything in it."""
         for step in steps:
             path = f"{prefix}{step.id}"
             if not step.steps:  # a step without a body of its own (all but a loop or a group) runs as it is
-                plan.append(Occurrence(path, step, loops, group))
+                plan.append(Occurrence(path, step, loops, group, scopes))
                 continue
             if step.kind == GROUP:  # its steps, once, under its path; it scopes no values
-                visit(step.steps, path + ".", loops, group if marked else path, True)
+                visit(step.steps, path + ".", loops, scopes, group if marked else path, True)
                 continue
             iterations = _iterations(step, parameters)
             for index, bindings in enumerate(iterations, start=1):
                 scope = f"{path}[{index}]"
                 position = LoopPosition(step.id, index, len(iterations), scope, bindings, step.title)
-                visit(step.steps, scope + ".", loops + (position,), group if marked else scope, marked)
+                visit(
+                    step.steps, scope + ".", loops + (position,), scopes + (scope,), group if marked else scope, marked
+                )
 
-    visit(procedure.steps, "", (), "", False)
+    visit(procedure.steps, "", (), ("",), "", False)
     return plan
