@@ -48,6 +48,8 @@ class Controls:
             self._request = what
 
     def take(self) -> str | None:
+        if self._request is None:  # nothing asked (the engine takes at every step): no lock to take for that
+            return None
         with self._lock:
             request, self._request = self._request, None
         return request

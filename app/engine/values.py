@@ -58,7 +58,8 @@ class Values:
 
     def lookup(self, occurrence: Occurrence, name: str) -> dict[str, Any] | None:
         for scope in reversed(occurrence.scopes):
-            found = self._scopes.get(scope, {}).get(name)
+            names = self._scopes.get(scope)
+            found = names.get(name) if names is not None else None
             if found is not None:
                 return found
         return None
