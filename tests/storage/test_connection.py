@@ -5,13 +5,16 @@ from __future__ import annotations
 
 import logging
 import os
+import re
 import stat
 from collections.abc import Iterator
+from datetime import UTC, datetime
 from pathlib import Path
 
 import pytest
 
-from app.storage.store import Store
+from app.storage.connection import inserted_ids
+from app.storage.store import Store, now_iso
 from app.web.accounts import Accounts
 
 
@@ -78,3 +81,33 @@ def test_an_existing_database_readable_by_others_is_warned_about(
         f"warning: {db}: the results database is readable by others (mode 0644) and it holds password hashes: "
         f"chmod 600 {db}"
     ]
+
+
+def test_a_timestamp_is_isoformat_s_utc_to_the_millisecond() -> None:
+    """`now_iso` formats the time of day once a second: its text must stay what `datetime.isoformat` gives."""
+    before = datetime.now(UTC)
+    stamps = [now_iso() for _ in range(2000)]
+    after = datetime.now(UTC)
+    for stamp in (stamps[0], stamps[-1]):
+        assert re.fullmatch(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}\+00:00", stamp), stamp
+        parsed = datetime.fromisoformat(stamp)
+        assert parsed.isoformat(timespec="milliseconds") == stamp
+        assert before.replace(microsecond=before.microsecond // 1000 * 1000) <= parsed <= after
+    assert stamps == sorted(stamps)
+
+
+def test_a_steps_id_is_the_row_it_was_inserted_as(tmp_path: Path) -> None:
+    """SQLite gives a step's id from its rowid (`inserted_ids`), not RETURNING: each id is its own row's."""
+    with Store(tmp_path / "npo.sqlite") as store:
+        conn = store.conn
+        conn.execute("CREATE TABLE things (id INTEGER PRIMARY KEY, name TEXT NOT NULL)")
+        conn.execute("INSERT INTO things (id, name) VALUES (41, 'before')")
+        ids = inserted_ids(conn, "things", ("name",), [("a",), ("b",), ("c",)])
+        assert ids == [42, 43, 44]
+        assert [
+            tuple(row) for row in conn.execute("SELECT id, name FROM things WHERE id IN (42, 43, 44) ORDER BY id")
+        ] == [
+            (42, "a"),
+            (43, "b"),
+            (44, "c"),
+        ]
