@@ -8,9 +8,10 @@ be reached; its journal is then forwarded as a station forwards it (`BATCH` reco
 transaction: the receipts looked up, the steps inserted together, each table's rows in one ``COPY``, the
 receipts written), and the same rows are loaded bare (one transaction, ``executemany`` for the steps,
 ``COPY`` for measurements and readings). Both are timed in `ROUNDS` pairs, the order alternating,
-each into a database of its own, and the figure is the median of the pairs' ratios: the machine is
-shared, and a round can lose the processor to another process (the best of each side apart, as
-before, compared moments of different load: 0.87 in one run, 0.70 and 0.77 in two under a load of 8).
+each into a database of its own made before the rounds, and the figure is the median of the pairs'
+ratios: the machine is shared, and a round can lose the processor to another process (the best of
+each side apart, as before, compared moments of different load: 0.87 in one run, 0.70 and 0.77 in
+two under a load of 8).
 """
 
 from __future__ import annotations
@@ -137,11 +138,15 @@ def run() -> list[Figure]:
             bares: list[float] = []
             records = 0
 
+            # every round's database made before the rounds: a database made (and migrated) just before a
+            # load left the server busy with it into the load, and the pairs' ratios spread over 0.5–1.1
+            databases = iter([cluster.new_database() for _ in range(2 * ROUNDS)])
+
             def forwarded() -> float:
                 nonlocal records
                 with (
                     closing(connect(Path(folder) / "journal.sqlite")) as journal,
-                    Store(cluster.new_database()) as store,
+                    Store(next(databases)) as store,
                 ):
                     journal.execute("UPDATE journal SET forwarded = NULL, server_id = NULL")  # all held again
                     start = time.perf_counter()
@@ -149,7 +154,7 @@ def run() -> list[Figure]:
                     return time.perf_counter() - start
 
             for round_number in range(ROUNDS):
-                sides = [(forwards, forwarded), (bares, lambda: _bare(cluster.new_database()))]
+                sides = [(forwards, forwarded), (bares, lambda: _bare(next(databases)))]
                 for times, load in sides if round_number % 2 == 0 else sides[::-1]:  # no order bias
                     times.append(load())
             ratios = [bare / forward_s for forward_s, bare in zip(forwards, bares, strict=True)]
