@@ -28,7 +28,7 @@ from benchmarks.common import Figure
 STEPS = 300
 MEASUREMENTS = 10
 READINGS = 100
-ROUNDS = 5
+ROUNDS = 15
 
 
 def _info() -> object:
