@@ -35,12 +35,12 @@ from app.storage.store import (
     Established,
     IncludedProcedure,
     InstrumentInfo,
-    Measurement,
     RunInfo,
     StepEntry,
     StepRecord,
     Store,
     insert_steps,
+    measurement_of,
     now_iso,
 )
 
@@ -291,27 +291,12 @@ def prepare_journal(conn: sqlite3.Connection) -> None:
     conn.executescript(journal_schema())
 
 
-MEASUREMENT_FIELDS = {field.name: field.default for field in dataclasses.fields(Measurement)}
-"""A measurement's fields and their defaults (a journal written by an older version has fewer)."""
-
-
-def _measurement(data: dict[str, Any]) -> Measurement:
-    """``Measurement(**data)``, without the constructor a frozen dataclass is given (an
-    ``object.__setattr__`` a field): a backlog holds thousands of measurements, and the constructor
-    was half of decoding their steps."""
-    if "name" not in data or not data.keys() <= MEASUREMENT_FIELDS.keys():
-        return Measurement(**data)  # refused as the constructor refuses it
-    measurement = object.__new__(Measurement)
-    vars(measurement).update(MEASUREMENT_FIELDS, **data)
-    return measurement
-
-
 def _step_record(data: dict[str, Any]) -> StepRecord:
     return StepRecord(
         state=data["state"],
         note=data["note"],
         error=data["error"],
-        measurements=[_measurement(m) for m in data["measurements"]],
+        measurements=[measurement_of(m) for m in data["measurements"]],
         readings={channel: list(values) for channel, values in data["readings"].items()},
         events=[(e[0], e[1], e[2]) for e in data["events"]],
         calibrations=[Calibration(**c) for c in data["calibrations"]],

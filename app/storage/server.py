@@ -151,7 +151,7 @@ class ServerConnection:
         INSERT on the table). Binary, since a text COPY has the client format every number and the
         server parse it back: the readings of a backlog took 18 ms of the station's processor as text,
         7 as binary, and the COPY took 7 % less time."""
-        types = self.column_types(table)
+        types = self._types_of(table)
         try:
             with (
                 self.raw.cursor() as cursor,
@@ -163,7 +163,7 @@ class ServerConnection:
         except psycopg.Error as error:
             raise _translated(error) from None
 
-    def column_types(self, table: str) -> dict[str, int]:
+    def _types_of(self, table: str) -> dict[str, int]:
         """The type (its oid) of each of ``table``'s columns, read from the server once a connection."""
         if table not in self._column_types:
             found = self.execute(

@@ -84,9 +84,23 @@ class Measurement:
     """provisional, ``specification: …`` or ``instruction: …``."""
 
 
-MEASUREMENT_COLUMNS = tuple(f.name for f in fields(Measurement))
+MEASUREMENT_DEFAULTS = {f.name: f.default for f in fields(Measurement)}
+"""A measurement's fields and their defaults (``name`` has none)."""
+MEASUREMENT_COLUMNS = tuple(MEASUREMENT_DEFAULTS)
 """The measurements table's columns beside its step: a measurement's fields, by name."""
 _measurement_row = operator.attrgetter(*MEASUREMENT_COLUMNS)
+
+
+def measurement_of(data: Mapping[str, Any]) -> Measurement:
+    """``Measurement(**data)``, without the constructor a frozen dataclass is given (an
+    ``object.__setattr__`` a field): a journal's backlog holds thousands of measurements, and the
+    constructor was half of decoding their steps. Fields ``data`` lacks (a journal written by an
+    older version) take their defaults."""
+    if "name" not in data or not data.keys() <= MEASUREMENT_DEFAULTS.keys():
+        return Measurement(**data)  # refused as the constructor refuses it
+    measurement = object.__new__(Measurement)
+    vars(measurement).update(MEASUREMENT_DEFAULTS, **data)
+    return measurement
 
 
 @dataclass(frozen=True)

@@ -21,8 +21,8 @@ from app.cli.main import main
 from app.engine.events import RunEvent, StepStarted
 from app.reports import registry
 from app.storage.connection import connect
-from app.storage.journal import BATCH, JOURNALED, Backlog, JournaledStore, _measurement, forward, prepare_journal
-from app.storage.store import Calibration, Established, Measurement, RunInfo, StepRecord, Store
+from app.storage.journal import BATCH, JOURNALED, Backlog, JournaledStore, forward, prepare_journal
+from app.storage.store import Calibration, Established, Measurement, RunInfo, StepRecord, Store, measurement_of
 
 
 def test_every_write_the_engine_makes_is_journaled() -> None:
@@ -306,11 +306,11 @@ def test_a_backlog_of_several_batches_goes_through_whole_every_row_on_its_step(
 
 def test_a_measurement_decoded_from_a_journal_is_the_one_recorded() -> None:
     recorded = Measurement("psi_deg", 90.01, unit="deg", low=89.0, high=91.0, verdict="pass", expanded_uncertainty=0.02)
-    assert _measurement(dataclasses.asdict(recorded)) == recorded
+    assert measurement_of(dataclasses.asdict(recorded)) == recorded
     older = {"name": "u_x", "value": 1.5, "unit": "V", "low": None, "high": None, "verdict": None}  # before U and rules
-    assert _measurement(older) == Measurement("u_x", 1.5, unit="V")
+    assert measurement_of(older) == Measurement("u_x", 1.5, unit="V")
     with pytest.raises(TypeError, match="wrong"):
-        _measurement({"name": "u_x", "wrong": 1})
+        measurement_of({"name": "u_x", "wrong": 1})
 
 
 JOURNAL_BEFORE_THE_CONSOLES_RECORDS = """
